@@ -1,0 +1,75 @@
+"""Two-stage charging matching: instances, solvers, registries and verification.
+
+``solve_stage1(instance, policy)`` and ``solve_stage2(instance, policy)`` work on plain arrays,
+without the engine.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from uavcharge.matching.allocate import fill_energy
+from uavcharge.matching.baselines import random_stage1, random_stage2
+from uavcharge.matching.instance import (
+    MatchResult,
+    SolveStatus,
+    Stage1Instance,
+    Stage2Instance,
+    stage1_delivery_j,
+    stage1_eligible,
+    stage2_pair_limits,
+    stage2_value,
+)
+
+__all__ = [
+    "STAGE1",
+    "STAGE2",
+    "MatchResult",
+    "SolveStatus",
+    "Stage1Instance",
+    "Stage2Instance",
+    "fill_energy",
+    "solve_stage1",
+    "solve_stage2",
+    "stage1_delivery_j",
+    "stage1_eligible",
+    "stage2_pair_limits",
+    "stage2_value",
+]
+
+Stage1Policy = Callable[[Stage1Instance, np.random.Generator, float], MatchResult]
+Stage2Policy = Callable[[Stage2Instance, np.random.Generator, float], MatchResult]
+
+STAGE1: dict[str, Stage1Policy] = {"random": random_stage1}
+STAGE2: dict[str, Stage2Policy] = {"random": random_stage2}
+
+
+def _lookup(registry: dict, policy: str, stage: str):
+    try:
+        return registry[policy]
+    except KeyError:
+        raise ValueError(f"{stage} policy {policy!r} is not one of {sorted(registry)}") from None
+
+
+def solve_stage1(
+    instance: Stage1Instance,
+    policy: str = "random",
+    rng: np.random.Generator | None = None,
+    time_limit_s: float = 10.0,
+) -> MatchResult:
+    """Solve towers -> charging drones with a registered policy."""
+    fn = _lookup(STAGE1, policy, "stage1")
+    return fn(instance, rng if rng is not None else np.random.default_rng(0), time_limit_s)
+
+
+def solve_stage2(
+    instance: Stage2Instance,
+    policy: str = "random",
+    rng: np.random.Generator | None = None,
+    time_limit_s: float = 10.0,
+) -> MatchResult:
+    """Solve charging drones -> MBS drones (with energy amounts) with a registered policy."""
+    fn = _lookup(STAGE2, policy, "stage2")
+    return fn(instance, rng if rng is not None else np.random.default_rng(0), time_limit_s)
