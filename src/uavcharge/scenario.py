@@ -121,18 +121,18 @@ class ChannelConfig(_Section):
 class TrafficConfig(_Section):
     """Downlink arrivals a[t] into each MBS drone's queue: Poisson packets."""
 
-    arrival_rate_bps: NonNegFloat = 12.0e6
+    arrival_rate_bps: NonNegFloat = 10.0e6
     packet_bits: Annotated[int, Field(ge=1)] = 12_000
 
 
 class PowerConfig(_Section):
     """Transmit-power set A of eq. (25) and the RF-chain power model (EARTH, Auer et al. 2011)."""
 
-    tx_power_levels_w: tuple[NonNegFloat, ...] = (0.1, 0.2, 0.5, 1.0, 2.0, 4.0, 6.3)
-    static_power_w: NonNegFloat = 56.0  # P0 of a micro base station
-    power_slope: PositiveFloat = 2.6  # Delta_p: input power per watt radiated
-    tradeoff_v: NonNegFloat = 5.0e11  # V of eq. (24)-(25), bit^2 / J
-    fixed_tx_power_w: NonNegFloat = 1.0  # used by the "fixed" power policy
+    # A pico-class radio fits a 1.4 kg airframe: Pmax 0.13 W, P0 6.8 W, Delta_p 4.0 (EARTH).
+    tx_power_levels_w: tuple[NonNegFloat, ...] = (0.01, 0.02, 0.04, 0.06, 0.08, 0.10, 0.13)
+    static_power_w: NonNegFloat = 6.8  # P0: RF-chain power at zero radiated power
+    power_slope: PositiveFloat = 4.0  # Delta_p: input power per watt radiated
+    tradeoff_v: NonNegFloat = 1.0e15  # V of eq. (24)-(25), bit^2 / J
 
     @model_validator(mode="after")
     def _levels(self) -> PowerConfig:
@@ -148,7 +148,7 @@ class PolicyConfig(_Section):
 
     stage1: str = "random"
     stage2: str = "random"
-    power: str = "fixed"
+    power: str = "max-pa"
     keep_return_energy: bool = False  # chargers keep the energy to fly back to the nearest tower
     solver_time_limit_s: PositiveFloat = 10.0
 

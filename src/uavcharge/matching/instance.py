@@ -69,6 +69,7 @@ class Stage2Instance:
     mbs_eta: FloatArray  # [n_mbs] eta_i^m
     mbs_power_w: FloatArray  # [n_mbs] present power draw (hover + RF chain), for urgency
     mbs_max_rx_power_w: FloatArray  # [n_mbs] receive cap of the battery (all plates together)
+    mbs_reserve_j: FloatArray  # [n_mbs] energy at which an MBS drone drops (drop threshold)
     charger_energy_j: FloatArray  # [n_chg] e_j^c[t]
     charger_eta: FloatArray  # [n_chg] eta_j^c
     charger_reserve_j: FloatArray  # [n_chg] energy kept back (drop threshold, return trip)

@@ -1,0 +1,173 @@
+"""The record of one run: per-unit-time arrays, drop events, the ledger and a summary."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+
+from uavcharge.ledger import Ledger
+from uavcharge.scenario import Scenario
+
+__all__ = ["DropEvent", "Result"]
+
+
+@dataclass(frozen=True, slots=True)
+class DropEvent:
+    """A drone whose battery reached its drop level; it leaves service (MBS) or is lost."""
+
+    time_s: float  # exact instant within the run
+    slot: int  # power-control slot in which it happened
+    unit: int  # unit time
+    phase: str  # "charge" (u^c) or "mbs" (u^m)
+    kind: str  # "mbs" or "charger"
+    index: int  # drone index within its kind
+
+
+@dataclass(frozen=True)
+class Result:
+    """Everything a run produced. Arrays on the unit-time axis have n_units + 1 rows (the state
+    at every boundary) unless named ``*_after_stage1`` or per decision (n_units rows)."""
+
+    scenario: Scenario
+    seed: int
+    charger_energy_j: NDArray[np.float64]  # [n_units + 1, n_chg]
+    charger_energy_after_stage1_j: NDArray[np.float64]  # [n_units, n_chg]
+    mbs_energy_j: NDArray[np.float64]  # [n_units + 1, n_mbs]
+    charger_pos_m: NDArray[np.float64]  # [n_units + 1, n_chg, 3]
+    mbs_pos_m: NDArray[np.float64]  # [n_mbs, 3]
+    tower_pos_m: NDArray[np.float64]  # [n_towers, 3]
+    stage1_assignment: NDArray[np.int32]  # [n_units, n_chg] tower or -1
+    stage2_assignment: NDArray[np.int32]  # [n_units, n_chg] MBS drone or -1
+    stage2_sent_j: NDArray[np.float64]  # [n_units, n_chg] e_(i,j) actually sent
+    stage1_status: tuple[str, ...]  # [n_units]
+    stage2_status: tuple[str, ...]  # [n_units]
+    backlog_bits: NDArray[np.float32]  # [n_slots + 1, n_mbs] Q[t] (frozen once dropped)
+    tx_power_w: NDArray[np.float32]  # [n_slots, n_mbs] radiated power (0 once dropped)
+    mbs_alive: NDArray[np.bool_]  # [n_slots + 1, n_mbs]
+    charger_alive: NDArray[np.bool_]  # [n_units + 1, n_chg]
+    events: tuple[DropEvent, ...]
+    ledger: Ledger
+    elapsed_s: float = 0.0
+    solver_time_s: float = 0.0
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    # ------------------------------------------------------------------ derived
+    @property
+    def n_units(self) -> int:
+        return self.stage1_assignment.shape[0]
+
+    @property
+    def horizon_s(self) -> float:
+        return self.n_units * self.scenario.unit_time_s
+
+    @property
+    def coverage_time_s(self) -> float:
+        """Time of the first MBS drop (Sec. IV-A), or the horizon when none dropped (censored)."""
+        drops = [e.time_s for e in self.events if e.kind == "mbs"]
+        return min(drops) if drops else self.horizon_s
+
+    @property
+    def coverage_censored(self) -> bool:
+        return not any(e.kind == "mbs" for e in self.events)
+
+    def residual_pct(self, kind: str, when: str = "end") -> NDArray[np.float64]:
+        """Residual energy in % of capacity, sorted ascending (Figs. 4-5).
+
+        ``when`` is "end" (last boundary), or "after-stage1" (charging drones right after the
+        last stage-1 charging, Fig. 4). Dropped drones count with 0 %.
+        """
+        cap = self.scenario.drone.battery_capacity_j
+        if kind == "charger":
+            e = self.charger_energy_after_stage1_j[-1] if when == "after-stage1" else None
+            e = self.charger_energy_j[-1] if e is None else e
+        elif kind == "mbs":
+            e = self.mbs_energy_j[-1]
+        else:
+            raise ValueError(f"kind={kind!r} is not one of ['charger', 'mbs']")
+        return np.sort(100.0 * e / cap)
+
+    def events_frame(self) -> pd.DataFrame:
+        cols = ["time_s", "slot", "unit", "phase", "kind", "index"]
+        return pd.DataFrame([[getattr(e, c) for c in cols] for e in self.events], columns=cols)
+
+    def timeseries(self) -> pd.DataFrame:
+        """Long table, one row per (unit boundary, drone): what ``timeseries.parquet`` holds."""
+        n_b = self.n_units + 1
+        slots_per_unit = sum(self.scenario.slots_per_phase)
+        frames = []
+        for kind, energy, pos, alive in (
+            ("charger", self.charger_energy_j, self.charger_pos_m, self.charger_alive),
+            ("mbs", self.mbs_energy_j, None, self.mbs_alive[::slots_per_unit]),
+        ):
+            n = energy.shape[1]
+            unit = np.repeat(np.arange(n_b), n)
+            frame = {
+                "unit": unit,
+                "time_s": unit * self.scenario.unit_time_s,
+                "kind": kind,
+                "index": np.tile(np.arange(n), n_b),
+                "energy_j": energy.ravel(),
+                "alive": alive.ravel(),
+            }
+            p = pos if pos is not None else np.broadcast_to(self.mbs_pos_m, (n_b, n, 3))
+            frame.update({"x_m": p[..., 0].ravel(), "y_m": p[..., 1].ravel(), "z_m": p[..., 2].ravel()})
+            if kind == "charger":
+                s1 = np.vstack([self.stage1_assignment, np.full((1, n), -1, np.int32)])
+                s2 = np.vstack([self.stage2_assignment, np.full((1, n), -1, np.int32)])
+                sent = np.vstack([self.stage2_sent_j, np.zeros((1, n))])
+                frame.update(
+                    {"tower": s1.ravel(), "serves_mbs": s2.ravel(), "sent_j": sent.ravel()}
+                )
+            else:
+                q = self.backlog_bits[::slots_per_unit]
+                frame["backlog_bits"] = q.ravel().astype(np.float64)
+            frames.append(pd.DataFrame(frame))
+        return pd.concat(frames, ignore_index=True)
+
+    @cached_property
+    def summary(self) -> dict[str, float | int | bool | str]:
+        """Flat metrics of the run (what ``summary.json`` and a sweep row hold)."""
+        charger = self.residual_pct("charger")
+        charger_s1 = self.residual_pct("charger", "after-stage1")
+        mbs = self.residual_pct("mbs")
+        alive = self.mbs_alive[1:]
+        served = alive.sum()
+        backlog = self.backlog_bits[1:].astype(np.float64)
+        return {
+            "scenario": self.scenario.name,
+            "seed": self.seed,
+            "policy_stage1": self.scenario.policy.stage1,
+            "policy_stage2": self.scenario.policy.stage2,
+            "policy_power": self.scenario.policy.power,
+            "n_mbs": int(mbs.size),
+            "n_chargers": int(charger.size),
+            "horizon_s": self.horizon_s,
+            "coverage_time_s": self.coverage_time_s,
+            "coverage_units": self.coverage_time_s / self.scenario.unit_time_s,
+            "coverage_censored": self.coverage_censored,
+            "mbs_drops": sum(e.kind == "mbs" for e in self.events),
+            "charger_drops": sum(e.kind == "charger" for e in self.events),
+            "mbs_alive_fraction_end": float(self.mbs_alive[-1].mean()),
+            "charger_alive_fraction_end": float(self.charger_alive[-1].mean()),
+            "mbs_residual_mean_pct": float(mbs.mean()),
+            "mbs_residual_std_pct": float(mbs.std()),
+            "charger_residual_mean_pct": float(charger.mean()),
+            "charger_residual_std_pct": float(charger.std()),
+            "charger_after_stage1_mean_pct": float(charger_s1.mean()),
+            "charger_after_stage1_std_pct": float(charger_s1.std()),
+            "mean_tx_power_w": float(self.tx_power_w[alive].mean()) if served else 0.0,
+            "mean_backlog_bits": float(backlog[alive].mean()) if served else 0.0,
+            "final_backlog_bits": float(backlog[-1][alive[-1]].mean()) if alive[-1].any() else 0.0,
+            "tower_output_j": self.ledger.tower_output_j,
+            "energy_delivered_to_mbs_j": float(self.extra.get("delivered_to_mbs_j", 0.0)),
+            "ledger_rel_error": self.ledger.rel_error,
+            "solver_fallbacks": sum(
+                s in ("fallback", "feasible") for s in self.stage1_status + self.stage2_status
+            ),
+            "elapsed_s": self.elapsed_s,
+        }

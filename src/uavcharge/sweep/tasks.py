@@ -1,0 +1,120 @@
+"""Expansion of a sweep into tasks with stable ids, and the pure function that runs one task."""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from uavcharge.scenario import Scenario, ScenarioError
+from uavcharge.sweep.spec import SweepError, SweepSpec
+
+__all__ = ["RunResult", "Task", "canonical_json", "expand", "run_task", "task_id"]
+
+SimulateFn = Callable[[Scenario, int], Any]  # returns an object with a ``summary`` dict
+
+
+@dataclass(frozen=True)
+class Task:
+    """One run: a scenario (the base with ``params`` applied) and a seed."""
+
+    id: str
+    seed: int
+    params: dict[str, Any]  # dotted key -> value as the validated scenario holds it (JSON types)
+    scenario: Scenario
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What one run gave back: the summary, or the error that stopped it."""
+
+    task_id: str
+    summary: dict[str, Any] | None
+    elapsed_s: float
+    error: str | None = None
+    traceback: str | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.error is None
+
+
+def canonical_json(value: Any) -> str:
+    """JSON with sorted keys and no spaces: the same text in every process and Python 3."""
+    return json.dumps(value, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
+
+
+def task_id(params: dict[str, Any], seed: int) -> str:
+    """A stable id: the first 16 hex digits of sha256 over the canonical JSON of params and seed."""
+    text = canonical_json({"params": params, "seed": seed})
+    return hashlib.sha256(text.encode("ascii")).hexdigest()[:16]
+
+
+def parameter_points(spec: SweepSpec) -> list[dict[str, Any]]:
+    """Every parameter combination: the grid's Cartesian product times the zipped lists."""
+    grid = [dict(zip(spec.grid, values, strict=True)) for values in itertools.product(*spec.grid.values())]
+    zipped = [dict(zip(spec.zipped, values, strict=True)) for values in zip(*spec.zipped.values(), strict=True)]
+    return [g | z for g in grid for z in (zipped or [{}])]
+
+
+def expand(spec: SweepSpec) -> list[Task]:
+    """All tasks of a sweep, each scenario built (and so validated) before anything runs."""
+    base = spec.base_scenario()
+    tasks: list[Task] = []
+    seen: dict[str, dict[str, Any]] = {}
+    for point in parameter_points(spec):
+        try:
+            scenario = base.with_overrides(point)
+        except ScenarioError as exc:
+            raise SweepError(f"parameters {canonical_json(point)}: {exc}") from None
+        params = _resolved(scenario, point)
+        for seed in spec.seed_list:
+            tid = task_id(params, seed)
+            if tid in seen:
+                raise SweepError(
+                    f"parameters {canonical_json(point)} give the same run as "
+                    f"{canonical_json(seen[tid])}: list each value once"
+                )
+            seen[tid] = point
+            tasks.append(Task(tid, seed, params, scenario))
+    return tasks
+
+
+def run_task(task: Task, simulate_fn: SimulateFn | None = None) -> RunResult:
+    """Run one task; an exception becomes a failed :class:`RunResult` rather than escaping.
+
+    Pure (the same task gives the same summary), so a scheduler may run it again after a worker
+    dies. ``simulate_fn`` replaces ``uavcharge.engine.simulate``, for tests and benchmarks.
+    """
+    start_s = time.perf_counter()
+    try:
+        if simulate_fn is None:
+            # Imported here so that a worker loads the engine when it runs, not when it unpickles.
+            from uavcharge.engine import simulate as simulate_fn
+        summary = dict(simulate_fn(task.scenario, task.seed).summary)
+    except Exception as exc:
+        return RunResult(
+            task.id,
+            None,
+            time.perf_counter() - start_s,
+            error=f"{type(exc).__name__}: {exc}",
+            traceback=traceback.format_exc(),
+        )
+    return RunResult(task.id, summary, time.perf_counter() - start_s)
+
+
+def _resolved(scenario: Scenario, point: dict[str, Any]) -> dict[str, Any]:
+    # Read each value back from the validated scenario, so 10 and 10.0 give one id.
+    data = scenario.model_dump(mode="json")
+    resolved = {}
+    for key in point:
+        node: Any = data
+        for part in key.split("."):
+            node = node[part]
+        resolved[key] = node
+    return resolved
