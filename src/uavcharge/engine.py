@@ -15,12 +15,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from uavcharge.ledger import Ledger
 from uavcharge.layout import place
+from uavcharge.ledger import Ledger
 from uavcharge.matching import MatchResult, Stage1Instance, Stage2Instance
 from uavcharge.physics import hover_power_w, propulsion_power_w, tower_charge_j, trip
 from uavcharge.policies import POWER, STAGE1, STAGE2
-from uavcharge.power import PowerProblem
+from uavcharge.power import PowerProblem, serve
 from uavcharge.result import DropEvent, Result
 from uavcharge.scenario import Scenario
 
@@ -109,13 +109,20 @@ def simulate(scenario: Scenario, seed: int = 0) -> Result:
     )
     k = _Constants.of(scenario)
     fleet, geo, init = scenario.fleet, scenario.map, scenario.initial
-    towers = place(fleet.n_towers, fleet.tower_placement, geo.width_m, geo.height_m, 0.0, rng_layout)
-    mbs_pos = place(fleet.n_mbs, fleet.mbs_placement, geo.width_m, geo.height_m, geo.altitude_m, rng_layout)
-    charger_pos = place(fleet.n_chargers, "uniform", geo.width_m, geo.height_m, geo.altitude_m, rng_layout)
+    towers = place(
+        fleet.n_towers, fleet.tower_placement, geo.width_m, geo.height_m, 0.0, rng_layout
+    )
+    mbs_pos = place(
+        fleet.n_mbs, fleet.mbs_placement, geo.width_m, geo.height_m, geo.altitude_m, rng_layout
+    )
+    charger_pos = place(
+        fleet.n_chargers, "uniform", geo.width_m, geo.height_m, geo.altitude_m, rng_layout
+    )
     cap = k.capacity_j
     state = _State(
         charger_pos_m=charger_pos,
-        charger_energy_j=cap * rng_layout.uniform(init.charger_soc_low, init.charger_soc_high, fleet.n_chargers),
+        charger_energy_j=cap
+        * rng_layout.uniform(init.charger_soc_low, init.charger_soc_high, fleet.n_chargers),
         charger_alive=np.ones(fleet.n_chargers, dtype=bool),
         charger_landed=np.zeros(fleet.n_chargers, dtype=bool),
         mbs_energy_j=cap * rng_layout.uniform(init.mbs_soc_low, init.mbs_soc_high, fleet.n_mbs),
@@ -128,7 +135,8 @@ def simulate(scenario: Scenario, seed: int = 0) -> Result:
     for unit in range(scenario.n_units):
         run.unit(unit)
     run.ledger.stored_end_j = float(
-        state.charger_energy_j[state.charger_alive].sum() + state.mbs_energy_j[state.mbs_alive].sum()
+        state.charger_energy_j[state.charger_alive].sum()
+        + state.mbs_energy_j[state.mbs_alive].sum()
     )
     return run.result(seed, time.perf_counter() - started)
 
@@ -186,7 +194,9 @@ class _Run:
         """Towers -> charging drones for u^c, eq. (2)-(4)."""
         k, s = self.k, self.s
         cols = np.flatnonzero(s.charger_alive)
-        t_fly, e_fly = trip(_distance(self.towers, s.charger_pos_m[cols]), k.speed_mps, self.sc.propulsion)
+        t_fly, e_fly = trip(
+            _distance(self.towers, s.charger_pos_m[cols]), k.speed_mps, self.sc.propulsion
+        )
         n_t = self.towers.shape[0]
         inst = Stage1Instance(
             charger_energy_j=s.charger_energy_j[cols],
@@ -206,7 +216,9 @@ class _Run:
         # Physics from the state, not from the solver's report of it.
         fly = e_fly[tower, sel]
         arrived = s.charger_energy_j[chg] - fly
-        stored = tower_charge_j(k.tower_rate_w, k.phase_s[0] - t_fly[tower, sel], k.capacity_j - arrived)
+        stored = tower_charge_j(
+            k.tower_rate_w, k.phase_s[0] - t_fly[tower, sel], k.capacity_j - arrived
+        )
         s.charger_energy_j[chg] = arrived + stored
         drawn = stored / (k.eta_tower * k.eta_drone)
         self.ledger.flight_j += float(fly.sum())
@@ -224,7 +236,9 @@ class _Run:
         rows = np.flatnonzero(s.mbs_alive)
         cols = np.flatnonzero(s.charger_alive)
         phase = k.phase_s[1]
-        t_fly, e_fly = trip(_distance(self.mbs_pos[rows], s.charger_pos_m[cols]), k.speed_mps, sc.propulsion)
+        t_fly, e_fly = trip(
+            _distance(self.mbs_pos[rows], s.charger_pos_m[cols]), k.speed_mps, sc.propulsion
+        )
         # A transfer starts at the first slot boundary after arrival, so that within a slot
         # every drone's power is constant; the short wait is spent hovering.
         t_start = np.ceil(t_fly / k.slot_s - 1e-9) * k.slot_s
@@ -309,13 +323,13 @@ class _Run:
         s.charger_energy_j[idx] = 0.0
         s.charger_alive[idx] = False
 
-    def _drop(self, kind: str, index: int, phase: int, unit: int, t0: float, t_in: float, slot0: int) -> None:
+    def _drop(
+        self, kind: str, index: int, phase: int, unit: int, t0: float, t_in: float, slot0: int
+    ) -> None:
         slot = slot0 + min(int(t_in // self.k.slot_s), self.k.phase_slots[phase] - 1)
         self.events.append(DropEvent(t0 + t_in, slot, unit, ("charge", "mbs")[phase], kind, index))
 
-    def _mbs_phase(
-        self, phase: int, unit: int, t0: float, received_j: Array | None
-    ) -> Array:
+    def _mbs_phase(self, phase: int, unit: int, t0: float, received_j: Array | None) -> Array:
         """Hover, transmit and serve the queue slot by slot; return each MBS drone's drop instant
         within the phase (the phase length if it did not drop)."""
         k, s = self.k, self.s
@@ -323,16 +337,11 @@ class _Run:
         prob = k.power
         traffic = self.sc.traffic
         mean_packets = traffic.arrival_rate_bps * k.slot_s / traffic.packet_bits
-        arrivals = self.rng_traffic.poisson(mean_packets, size=(n, n_m)) * float(traffic.packet_bits)
+        arrivals = self.rng_traffic.poisson(mean_packets, size=(n, n_m)) * float(
+            traffic.packet_bits
+        )
         alive0 = s.mbs_alive.copy()
-        q = s.backlog_bits.copy()
-        levels = np.empty((n, n_m), dtype=np.int64)
-        backlog = np.empty((n, n_m))
-        for t in range(n):  # eq. (25) needs Q[t], so this loop is sequential in time
-            lv = self.power(prob, q)
-            levels[t] = lv
-            q = np.maximum(q - prob.bits_per_slot[lv], 0.0) + arrivals[t]
-            backlog[t] = q
+        levels, backlog = serve(self.power, prob, s.backlog_bits, arrivals)
         rf = prob.energy_j[levels]  # [n, n_m] RF-chain energy per slot
         net = -(k.hover_w * k.slot_s + rf)
         if received_j is not None:
@@ -348,7 +357,9 @@ class _Run:
         with np.errstate(divide="ignore", invalid="ignore"):
             frac_drop = (prev - k.reserve_j) / -net[np.minimum(first, n - 1), np.arange(n_m)]
         frac_drop = np.where(drops, np.clip(frac_drop, 0.0, 1.0), 1.0)
-        w = np.where(steps < first[None, :], 1.0, np.where(steps == first[None, :], frac_drop[None, :], 0.0))
+        w = np.where(
+            steps < first[None, :], 1.0, np.where(steps == first[None, :], frac_drop[None, :], 0.0)
+        )
         w *= alive0[None, :]
         self.ledger.hover_j += float(k.hover_w * k.slot_s * w.sum())
         self.ledger.transmit_j += float((rf * w).sum())
@@ -357,8 +368,12 @@ class _Run:
         assert np.all(s.mbs_energy_j[alive0] <= k.capacity_j * (1 + 1e-9)), "MBS battery overfilled"
         # Queues freeze at the drop; dropped drones radiate nothing.
         in_service = steps < first[None, :]
-        frozen = np.where(first > 0, backlog[np.maximum(first - 1, 0), np.arange(n_m)], s.backlog_bits)
-        backlog = np.where(in_service & alive0, backlog, np.where(alive0, frozen, s.backlog_bits)[None, :])
+        frozen = np.where(
+            first > 0, backlog[np.maximum(first - 1, 0), np.arange(n_m)], s.backlog_bits
+        )
+        backlog = np.where(
+            in_service & alive0, backlog, np.where(alive0, frozen, s.backlog_bits)[None, :]
+        )
         tx = np.where(w > 0, prob.levels_w[levels], 0.0)
         sl = slice(self.slot, self.slot + n)
         self.rec_backlog[self.slot + 1 : self.slot + n + 1] = backlog

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 from uavcharge.channel import ENVIRONMENTS, mean_path_loss_db, shannon_rate_bps
 from uavcharge.scenario import Scenario
 
-__all__ = ["POWER", "PowerProblem", "dpp", "max_pa", "min_pa"]
+__all__ = ["POWER", "PowerProblem", "dpp", "max_pa", "min_pa", "serve"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -64,3 +64,26 @@ def min_pa(problem: PowerProblem, backlog_bits: NDArray[np.float64]) -> NDArray[
 
 
 POWER: dict[str, PowerPolicy] = {"dpp": dpp, "max-pa": max_pa, "min-pa": min_pa}
+
+
+def serve(
+    policy: PowerPolicy,
+    problem: PowerProblem,
+    backlog_bits: NDArray[np.float64],
+    arrivals_bits: NDArray[np.float64],
+) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """Run the queues Q[t+1] = max(Q[t] - b(alpha[t]), 0) + a[t] under a policy.
+
+    ``backlog_bits`` is Q at the start ([n]); ``arrivals_bits`` is a[t] ([n_slots, n]).
+    Returns the chosen level indices and Q after each slot, both [n_slots, n].
+    """
+    n_slots = arrivals_bits.shape[0]
+    levels = np.empty(arrivals_bits.shape, dtype=np.int64)
+    backlog = np.empty(arrivals_bits.shape)
+    q = np.asarray(backlog_bits, dtype=float)
+    for t in range(n_slots):  # eq. (25) needs Q[t]: sequential in time, vectorized over drones
+        lv = policy(problem, q)
+        levels[t] = lv
+        q = np.maximum(q - problem.bits_per_slot[lv], 0.0) + arrivals_bits[t]
+        backlog[t] = q
+    return levels, backlog

@@ -115,7 +115,9 @@ class Result:
                 "alive": alive.ravel(),
             }
             p = pos if pos is not None else np.broadcast_to(self.mbs_pos_m, (n_b, n, 3))
-            frame.update({"x_m": p[..., 0].ravel(), "y_m": p[..., 1].ravel(), "z_m": p[..., 2].ravel()})
+            frame.update(
+                {"x_m": p[..., 0].ravel(), "y_m": p[..., 1].ravel(), "z_m": p[..., 2].ravel()}
+            )
             if kind == "charger":
                 s1 = np.vstack([self.stage1_assignment, np.full((1, n), -1, np.int32)])
                 s2 = np.vstack([self.stage2_assignment, np.full((1, n), -1, np.int32)])

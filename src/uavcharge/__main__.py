@@ -1,0 +1,5 @@
+"""``python -m uavcharge``: the command line."""
+
+from uavcharge.cli import app
+
+app()

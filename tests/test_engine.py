@@ -1,0 +1,151 @@
+"""Engine invariants: ledger balance, energy bounds, determinism, exact drop times."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from uavcharge import Scenario, simulate
+from uavcharge.physics import hover_power_w
+
+CAP = Scenario().drone.battery_capacity_j
+
+
+@st.composite
+def scenarios(draw: st.DrawFn) -> Scenario:
+    low = draw(st.floats(0.05, 0.9))
+    high = draw(st.floats(low, 1.0))
+    mlow = draw(st.floats(0.05, 0.9))
+    over = {
+        "fleet.n_mbs": draw(st.integers(1, 6)),
+        "fleet.n_chargers": draw(st.integers(1, 8)),
+        "fleet.n_towers": draw(st.integers(1, 3)),
+        "fleet.tower_plates": draw(st.integers(1, 3)),
+        "fleet.mbs_plates": draw(st.integers(1, 3)),
+        "fleet.mbs_placement": draw(st.sampled_from(["grid", "uniform"])),
+        "drone.charger_idle": draw(st.sampled_from(["hover", "land"])),
+        "drone.drop_soc": draw(st.sampled_from([0.0, 0.02])),
+        "initial.charger_soc_low": low,
+        "initial.charger_soc_high": high,
+        "initial.mbs_soc_low": mlow,
+        "initial.mbs_soc_high": draw(st.floats(mlow, 1.0)),
+        "timing.charge_phase_s": draw(st.sampled_from([20.0, 60.0])),
+        "timing.mbs_phase_s": draw(st.sampled_from([30.0, 60.0])),
+        "timing.horizon_s": draw(st.sampled_from([1200.0, 2400.0])),
+        "propulsion.model": draw(st.sampled_from(["rotary-wing", "constant"])),
+        "policy.power": draw(st.sampled_from(["dpp", "max-pa", "min-pa"])),
+        "policy.keep_return_energy": draw(st.booleans()),
+    }
+    return Scenario.preset("paper").with_overrides(over)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(sc=scenarios(), seed=st.integers(0, 2**32 - 1))
+def test_ledger_balances_and_energies_stay_in_bounds(sc: Scenario, seed: int) -> None:
+    r = simulate(sc, seed)
+    assert r.ledger.rel_error < 1e-9, r.ledger.to_dict()
+    for e in (r.charger_energy_j, r.charger_energy_after_stage1_j, r.mbs_energy_j):
+        assert np.all(e >= 0.0) and np.all(e <= CAP * (1 + 1e-12))
+    reserve = sc.drone.drop_soc * CAP
+    alive_c = r.charger_alive
+    assert np.all(r.charger_energy_j[alive_c] >= reserve - 1e-6)
+    assert np.all(r.charger_energy_j[~alive_c] == 0.0)
+    every_unit = sum(sc.slots_per_phase)
+    alive_m = r.mbs_alive[::every_unit]
+    assert np.all(r.mbs_energy_j[~alive_m] == 0.0)
+    # each drone drops at most once, and a dropped drone never comes back
+    kinds = [(e.kind, e.index) for e in r.events]
+    assert len(kinds) == len(set(kinds))
+    assert np.all(np.diff(r.mbs_alive.astype(int), axis=0) <= 0)
+    assert np.all(np.diff(r.charger_alive.astype(int), axis=0) <= 0)
+    # the ledger's consumption categories are all non-negative
+    led = r.ledger
+    for v in (led.tower_loss_j, led.transfer_loss_j, led.flight_j, led.hover_j, led.transmit_j):
+        assert v >= 0.0
+
+
+def test_same_seed_same_result_and_seeds_differ(tiny: Scenario) -> None:
+    a, b, c = simulate(tiny, 3), simulate(tiny, 3), simulate(tiny, 4)
+    assert a.summary | {"elapsed_s": 0} == b.summary | {"elapsed_s": 0}
+    assert np.array_equal(a.mbs_energy_j, b.mbs_energy_j)
+    assert np.array_equal(a.backlog_bits, b.backlog_bits)
+    assert not np.array_equal(a.mbs_energy_j, c.mbs_energy_j)
+
+
+def test_policies_share_layout_and_traffic_for_one_seed(tiny: Scenario) -> None:
+    a = simulate(tiny.with_overrides({"policy.power": "max-pa"}), 5)
+    b = simulate(tiny.with_overrides({"policy.power": "min-pa"}), 5)
+    assert np.array_equal(a.mbs_energy_j[0], b.mbs_energy_j[0])
+    assert np.array_equal(a.charger_pos_m[0], b.charger_pos_m[0])
+    # Max PA leaves only the last slot's arrivals: Q equals a[t] whenever the queue emptied
+    assert np.all(b.backlog_bits[1:].sum() > a.backlog_bits[1:].sum())
+
+
+def _lonely_mbs(soc: float, **extra: object) -> Scenario:
+    """One MBS drone whose only charger cannot spare anything: nothing reaches it."""
+    return Scenario.preset("paper").with_overrides(
+        {
+            "fleet.n_mbs": 1,
+            "fleet.n_chargers": 1,
+            "initial.mbs_soc_low": soc,
+            "initial.mbs_soc_high": soc,
+            "initial.charger_soc_low": 0.01,
+            "initial.charger_soc_high": 0.01,
+            "policy.power": "max-pa",
+            **extra,
+        }
+    )
+
+
+def test_mbs_drop_time_is_exact() -> None:
+    sc = _lonely_mbs(0.1)
+    r = simulate(sc, 0)
+    assert r.extra["delivered_to_mbs_j"] == 0.0  # the premise: nothing reached the drone
+    draw_w = hover_power_w(sc.propulsion) + sc.power.static_power_w + sc.power.power_slope * 0.13
+    expected = 0.1 * CAP / draw_w  # 32 120.64 J / 175.81 W = 182.70 s
+    (event,) = [e for e in r.events if e.kind == "mbs"]
+    assert event.time_s == pytest.approx(expected, rel=1e-12)
+    assert event.slot == int(expected // 1.0)
+    assert r.coverage_time_s == pytest.approx(expected, rel=1e-12)
+    assert not r.coverage_censored
+    assert not r.mbs_alive[event.slot + 1, 0] and r.mbs_alive[event.slot, 0]
+    # after the drop: no power, frozen queue
+    assert np.all(r.tx_power_w[event.slot + 1 :, 0] == 0.0)
+    q = r.backlog_bits[event.slot + 1 :, 0]
+    assert np.all(q == q[0])
+
+
+def test_idle_hovering_charger_drop_time_is_exact() -> None:
+    sc = _lonely_mbs(1.0, **{"fleet.n_towers": 1, "timing.charge_phase_s": 10.0})
+    r = simulate(sc, 0)
+    # u^c = 10 s: no tower reachable in 10 s from a random point -> the charger hovers from t=0
+    dist = np.linalg.norm(r.charger_pos_m[0, 0] - r.tower_pos_m[0])
+    assert dist / sc.drone.speed_mps >= 10.0
+    (event,) = [e for e in r.events if e.kind == "charger"]
+    assert event.time_s == pytest.approx(0.01 * CAP / hover_power_w(sc.propulsion), rel=1e-12)
+
+
+def test_censored_coverage_when_nobody_drops(tiny: Scenario) -> None:
+    sc = tiny.with_overrides({"timing.horizon_s": 240.0})
+    r = simulate(sc, 0)
+    assert r.coverage_censored and r.coverage_time_s == 240.0
+    assert r.summary["coverage_units"] == 2.0
+
+
+def test_charging_raises_mbs_energy_by_what_chargers_sent() -> None:
+    sc = Scenario.preset("paper").with_overrides(
+        {
+            "fleet.n_mbs": 2,
+            "fleet.n_chargers": 6,
+            "timing.horizon_s": 120.0,
+            "policy.power": "max-pa",
+        }
+    )
+    r = simulate(sc, 1)
+    sent = r.stage2_sent_j[0]
+    assert sent.sum() > 0
+    received = (sent * 0.81**2).sum()
+    assert r.extra["delivered_to_mbs_j"] == pytest.approx(received, rel=1e-12)
+    assert r.ledger.transfer_loss_j == pytest.approx(sent.sum() - received, rel=1e-12)
