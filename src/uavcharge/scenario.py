@@ -302,11 +302,19 @@ def _describe(exc: ValidationError) -> str:
 
 PRESETS: dict[str, dict[str, Any]] = {
     # Table I with the paper's policies; open values as documented in docs/model.md.
-    "paper": {"name": "paper"},
+    "paper": {"name": "paper", "policy": {"power": "dpp"}},
     # Fig. 4 / Table II: 25 charging drones and one tower.
-    "paper-stage1": {"name": "paper-stage1", "fleet": {"n_chargers": 25}},
+    "paper-stage1": {
+        "name": "paper-stage1",
+        "fleet": {"n_chargers": 25},
+        "policy": {"power": "dpp"},
+    },
     # Fig. 6: |C| = 25, n_i^m = 1 (the |M| axis is swept).
-    "paper-coverage": {"name": "paper-coverage", "fleet": {"n_chargers": 25, "mbs_plates": 1}},
+    "paper-coverage": {
+        "name": "paper-coverage",
+        "fleet": {"n_chargers": 25, "mbs_plates": 1},
+        "policy": {"power": "dpp"},
+    },
     # A short, small run for smoke tests and examples.
     "tiny": {
         "name": "tiny",
