@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial.distance import cdist
 
 from uavcharge.layout import place
 from uavcharge.ledger import Ledger
@@ -81,11 +82,6 @@ class _State:
     mbs_alive: NDArray[np.bool_]  # [n_mbs]
     backlog_bits: Array  # [n_mbs]
     level: NDArray[np.int64]  # [n_mbs] last power level chosen
-
-
-def _distance(a: Array, b: Array) -> Array:
-    """[len(a), len(b)] Euclidean distances between two sets of 3-D points."""
-    return np.linalg.norm(a[:, None, :] - b[None, :, :], axis=2)
 
 
 def _solve(policy, inst, rng: np.random.Generator, time_limit_s: float) -> MatchResult:
@@ -195,7 +191,7 @@ class _Run:
         k, s = self.k, self.s
         cols = np.flatnonzero(s.charger_alive)
         t_fly, e_fly = trip(
-            _distance(self.towers, s.charger_pos_m[cols]), k.speed_mps, self.sc.propulsion
+            cdist(self.towers, s.charger_pos_m[cols]), k.speed_mps, self.sc.propulsion
         )
         n_t = self.towers.shape[0]
         inst = Stage1Instance(
@@ -237,14 +233,14 @@ class _Run:
         cols = np.flatnonzero(s.charger_alive)
         phase = k.phase_s[1]
         t_fly, e_fly = trip(
-            _distance(self.mbs_pos[rows], s.charger_pos_m[cols]), k.speed_mps, sc.propulsion
+            cdist(self.mbs_pos[rows], s.charger_pos_m[cols]), k.speed_mps, sc.propulsion
         )
         # A transfer starts at the first slot boundary after arrival, so that within a slot
         # every drone's power is constant; the short wait is spent hovering.
         t_start = np.ceil(t_fly / k.slot_s - 1e-9) * k.slot_s
         committed = e_fly + k.hover_w * (t_start - t_fly)
         if sc.policy.keep_return_energy:
-            back = _distance(self.mbs_pos[rows], self.towers).min(axis=1)
+            back = cdist(self.mbs_pos[rows], self.towers).min(axis=1)
             committed = committed + trip(back, k.speed_mps, sc.propulsion)[1][:, None]
         n_r, n_c = rows.size, cols.size
         rf_w = k.power.energy_j[s.level[rows]] / k.slot_s
@@ -299,6 +295,11 @@ class _Run:
         s.charger_landed[chg] = False
         self.rec_s2[unit, chg] = mbs
         self.rec_sent[unit, chg] = sent
+        # A charger that gave all it could spare ends the phase at its drop level: stranded.
+        spent = chg[s.charger_energy_j[chg] <= k.reserve_j + 1e-9 * k.capacity_j]
+        for j in spent:
+            self._drop("charger", int(j), 1, unit, t0, phase, self.slot - k.phase_slots[1])
+        self._kill_chargers(spent)
 
     # ------------------------------------------------------------------ consumption
     def _idle(self, idx: NDArray[np.int64], phase: int, unit: int, t0: float) -> None:
