@@ -149,3 +149,12 @@ def test_charging_raises_mbs_energy_by_what_chargers_sent() -> None:
     received = (sent * 0.81**2).sum()
     assert r.extra["delivered_to_mbs_j"] == pytest.approx(received, rel=1e-12)
     assert r.ledger.transfer_loss_j == pytest.approx(sent.sum() - received, rel=1e-12)
+
+
+def test_alive_fraction_matches_drop_events() -> None:
+    r = simulate(_lonely_mbs(0.1), 0)
+    frame = r.alive_fraction()
+    (event,) = [e for e in r.events if e.kind == "mbs"]
+    assert frame["mbs"].iloc[: event.slot + 1].eq(1.0).all()
+    assert frame["mbs"].iloc[event.slot + 1 :].eq(0.0).all()
+    assert len(frame) == r.mbs_alive.shape[0]

@@ -91,6 +91,20 @@ class Result:
             raise ValueError(f"kind={kind!r} is not one of ['charger', 'mbs']")
         return np.sort(100.0 * e / cap)
 
+    def alive_fraction(self) -> pd.DataFrame:
+        """Fraction of MBS drones in service at every slot boundary, and of charging drones at
+        every unit-time boundary (forward-filled onto the slot axis)."""
+        per_unit = sum(self.scenario.slots_per_phase)
+        n = self.mbs_alive.shape[0]
+        chargers = np.repeat(self.charger_alive.mean(axis=1), per_unit)[:n]
+        return pd.DataFrame(
+            {
+                "time_s": np.arange(n) * self.scenario.timing.slot_s,
+                "mbs": self.mbs_alive.mean(axis=1),
+                "chargers": chargers,
+            }
+        )
+
     def events_frame(self) -> pd.DataFrame:
         cols = ["time_s", "slot", "unit", "phase", "kind", "index"]
         return pd.DataFrame([[getattr(e, c) for c in cols] for e in self.events], columns=cols)
