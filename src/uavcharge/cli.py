@@ -134,16 +134,6 @@ def validate(path: Annotated[Path, typer.Argument(help="Scenario TOML file.")]) 
     out.print(f"[green]ok[/]: {path} ({sc.n_units} unit times of {sc.unit_time_s:g} s)")
 
 
-def _register_extensions() -> None:
-    try:
-        from uavcharge.sweep.cli import register
-    except ImportError:  # the sweep extension is optional at import time
-        return
-    register(app)
+from uavcharge.sweep.cli import register as _register_sweep  # noqa: E402 - needs `app`
 
-
-_register_extensions()
-
-
-def main() -> None:  # pragma: no cover - console entry point
-    app()
+_register_sweep(app)

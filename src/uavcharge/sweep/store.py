@@ -138,9 +138,14 @@ class SweepDir:
         if self.manifest_path.exists():
             _check_same(self.manifest(), identity, self.root)
         elif self.runs.exists() and any(self.runs.iterdir()):
-            raise SweepError(f"{str(self.root)!r} holds runs but no manifest.json: use another --out")
+            raise SweepError(
+                f"{str(self.root)!r} holds runs but no manifest.json: use another --out"
+            )
         for folder in (self.runs, self.failed):
-            folder.mkdir(parents=True, exist_ok=True)
+            try:
+                folder.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise SweepError(f"--out {str(self.root)!r}: {exc.strerror}") from None
             for tmp in folder.glob(".*.tmp"):  # left by a client killed mid-write
                 tmp.unlink()
         manifest = {

@@ -46,7 +46,9 @@ class RunResult:
 
 def canonical_json(value: Any) -> str:
     """JSON with sorted keys and no spaces: the same text in every process and Python 3."""
-    return json.dumps(value, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
+    return json.dumps(
+        value, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False
+    )
 
 
 def task_id(params: dict[str, Any], seed: int) -> str:
@@ -57,8 +59,14 @@ def task_id(params: dict[str, Any], seed: int) -> str:
 
 def parameter_points(spec: SweepSpec) -> list[dict[str, Any]]:
     """Every parameter combination: the grid's Cartesian product times the zipped lists."""
-    grid = [dict(zip(spec.grid, values, strict=True)) for values in itertools.product(*spec.grid.values())]
-    zipped = [dict(zip(spec.zipped, values, strict=True)) for values in zip(*spec.zipped.values(), strict=True)]
+    grid = [
+        dict(zip(spec.grid, values, strict=True))
+        for values in itertools.product(*spec.grid.values())
+    ]
+    zipped = [
+        dict(zip(spec.zipped, values, strict=True))
+        for values in zip(*spec.zipped.values(), strict=True)
+    ]
     return [g | z for g in grid for z in (zipped or [{}])]
 
 
@@ -71,14 +79,14 @@ def expand(spec: SweepSpec) -> list[Task]:
         try:
             scenario = base.with_overrides(point)
         except ScenarioError as exc:
-            raise SweepError(f"parameters {canonical_json(point)}: {exc}") from None
+            raise SweepError(f"parameters {_show(point)}: {exc}") from None
         params = _resolved(scenario, point)
         for seed in spec.seed_list:
             tid = task_id(params, seed)
             if tid in seen:
                 raise SweepError(
-                    f"parameters {canonical_json(point)} give the same run as "
-                    f"{canonical_json(seen[tid])}: list each value once"
+                    f"parameters {_show(point)} give the same run as "
+                    f"{_show(seen[tid])}: list each value once"
                 )
             seen[tid] = point
             tasks.append(Task(tid, seed, params, scenario))
@@ -118,3 +126,8 @@ def _resolved(scenario: Scenario, point: dict[str, Any]) -> dict[str, Any]:
             node = node[part]
         resolved[key] = node
     return resolved
+
+
+def _show(point: dict[str, Any]) -> str:
+    # For messages only: a TOML date, say, is shown rather than breaking the message.
+    return json.dumps(point, default=str)

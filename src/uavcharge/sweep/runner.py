@@ -1,0 +1,217 @@
+"""Running a sweep: serially, on a local Dask cluster, or on a running Dask scheduler.
+
+Results are written by the client as futures complete, never by a worker, so a worker that is
+killed leaves no file behind; Dask reruns its task elsewhere (tasks are pure). A run whose
+file exists is skipped, so running the same sweep again resumes it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import signal
+import threading
+import time
+import traceback
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from uavcharge.sweep.progress import SweepProgress
+from uavcharge.sweep.spec import SweepError, SweepSpec
+from uavcharge.sweep.store import SweepDir, run_row
+from uavcharge.sweep.tasks import RunResult, SimulateFn, Task, expand, run_task
+
+if TYPE_CHECKING:  # Dask is imported when a sweep runs on it: it is slow to import
+    from distributed import Client, Future
+
+__all__ = ["SweepInterrupted", "SweepReport", "run_sweep"]
+
+RETRIES = 2  # reruns of a task whose worker died; safe because tasks are pure
+THREADS_REFRESH_S = 1.0  # how often the bar asks the scheduler how many threads it has
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a sweep; every finished run is kept and a rerun resumes."""
+
+    def __init__(self, done: int, total: int, out_dir: Path):
+        self.done, self.total, self.out_dir = done, total, out_dir
+        super().__init__(
+            f"interrupted: {done} of {total} runs are done in {out_dir}; "
+            "run the same command again to resume"
+        )
+
+
+@dataclass
+class SweepReport:
+    """What a call of :func:`run_sweep` did."""
+
+    out_dir: Path
+    total: int  # tasks in the sweep
+    skipped: int  # already done before this call
+    done: int = 0  # finished by this call
+    failed: list[str] = field(default_factory=list)  # ids of runs that raised
+
+
+def run_sweep(
+    spec: SweepSpec,
+    out_dir: str | Path,
+    *,
+    client: Client | None = None,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    simulate_fn: SimulateFn | None = None,
+    progress: bool = True,
+) -> SweepReport:
+    """Run every task of ``spec`` not yet done in ``out_dir``.
+
+    Parameters
+    ----------
+    client, scheduler, workers
+        Where to run: an existing ``distributed.Client``; else the address of a running
+        scheduler; else a ``LocalCluster`` of ``workers`` processes (default: one per CPU);
+        ``workers=0`` runs serially in this process, without Dask.
+    simulate_fn
+        Stand-in for ``uavcharge.engine.simulate`` (tests, benchmarks); must pickle.
+
+    Raises
+    ------
+    SweepError
+        Bad spec, parameters, metrics or output folder (before any run where possible).
+    SweepInterrupted
+        On Ctrl-C, after the finished runs are saved and the cluster is closed.
+    """
+    if workers is not None and workers < 0:
+        raise SweepError(f"workers={workers}: must be 0 (serial) or more")
+    tasks = expand(spec)
+    store = SweepDir(Path(out_dir))
+    store.prepare(spec, spec.base_scenario(), tasks)
+    done_before = store.done_ids()
+    pending = [t for t in tasks if t.id not in done_before]
+    report = SweepReport(store.root, len(tasks), len(tasks) - len(pending))
+    if not pending:
+        return report
+    serial = workers == 0 and client is None and scheduler is None
+    bar = SweepProgress(len(pending), enabled=progress)
+
+    def record(task: Task, result: RunResult, running: int) -> None:
+        if result.ok:
+            store.write_run(run_row(task, result, spec.metrics))
+            report.done += 1
+        else:
+            store.write_failure(task, result.error or "", result.traceback)
+            report.failed.append(task.id)
+        bar.update(done=report.done, failed=len(report.failed), running=running)
+
+    try:
+        # The client first: a scheduler that cannot be reached fails before the bar shows.
+        with _dask_client(client, scheduler, workers, serial) as dask_client, bar:
+            if dask_client is None:
+                for task in pending:
+                    bar.update(done=report.done, failed=len(report.failed), running=1)
+                    record(task, run_task(task, simulate_fn), 0)
+            else:
+                _run_on_dask(dask_client, pending, simulate_fn, record)
+    except KeyboardInterrupt:
+        raise SweepInterrupted(report.skipped + report.done, report.total, store.root) from None
+    return report
+
+
+Recorder = Callable[[Task, RunResult, int], None]  # (task, its result, runs still running)
+
+
+def _run_on_dask(
+    client: Client, tasks: list[Task], simulate_fn: SimulateFn | None, record: Recorder
+) -> None:
+    from dask.base import tokenize
+    from distributed import as_completed
+
+    # Keys name the run, so the dashboard groups them and a rerun of one key is the same run.
+    prefix = "uavcharge-run" if simulate_fn is None else f"uavcharge-run-{tokenize(simulate_fn)}"
+    by_key = {f"{prefix}-{t.id}": t for t in tasks}
+    futures = client.map(
+        run_task, tasks, simulate_fn=simulate_fn, key=list(by_key), retries=RETRIES, pure=True
+    )
+    in_flight = len(futures)
+    threads, asked_s = _threads(client), time.monotonic()
+    try:
+        for future in as_completed(futures):
+            in_flight -= 1
+            if time.monotonic() - asked_s > THREADS_REFRESH_S:
+                threads, asked_s = _threads(client), time.monotonic()
+            record(
+                by_key[future.key], _outcome(future, by_key[future.key]), min(in_flight, threads)
+            )
+            future.release()  # the row is on disk; free the result on the cluster
+    finally:
+        client.cancel([f for f in futures if not f.done()])
+
+
+def _outcome(future: Future, task: Task) -> RunResult:
+    if future.status == "finished":
+        return future.result()
+    # The task itself never raises (run_task catches); this is Dask giving up on it, e.g.
+    # KilledWorker after repeated worker deaths, or a cancellation by someone else.
+    if future.status != "error":
+        return RunResult(task.id, None, 0.0, error=f"dask: task {future.status}")
+    exc, tb = future.exception(), future.traceback()
+    return RunResult(
+        task.id,
+        None,
+        0.0,
+        error=f"{type(exc).__name__}: {exc}",
+        traceback="".join(traceback.format_exception(exc, value=exc, tb=tb)),
+    )
+
+
+def _threads(client: Client) -> int:
+    return sum(client.nthreads().values())
+
+
+@contextlib.contextmanager
+def _dask_client(
+    client: Client | None, scheduler: str | None, workers: int | None, serial: bool
+) -> Iterator[Client | None]:
+    if serial:
+        yield None
+        return
+    from distributed import Client, LocalCluster
+
+    if client is not None:
+        yield client
+        return
+    if scheduler is not None:
+        try:
+            remote = Client(scheduler, timeout="20s")
+        except (OSError, ValueError, TypeError) as exc:
+            raise SweepError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+        with remote:
+            yield remote
+        return
+    with _sigint_ignored():
+        cluster = LocalCluster(
+            n_workers=workers or os.cpu_count() or 1,
+            threads_per_worker=1,  # the engine is single-threaded numpy: one run per process
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
+    with cluster, Client(cluster) as local:
+        yield local
+
+
+@contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    # Worker processes started now inherit SIG_IGN (Python keeps an ignored SIGINT), so a
+    # Ctrl-C in the terminal reaches only this process, which then closes them in order.
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
