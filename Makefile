@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml
 setup: $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/uavcharge run --preset paper --out $(OUT)/paper
+	$(BIN)/uavcharge reproduce --out $(OUT)/reproduce
 
 test: $(STAMP)
 	$(BIN)/ruff check .

@@ -134,6 +134,9 @@ def validate(path: Annotated[Path, typer.Argument(help="Scenario TOML file.")]) 
     out.print(f"[green]ok[/]: {path} ({sc.n_units} unit times of {sc.unit_time_s:g} s)")
 
 
-from uavcharge.sweep.cli import register as _register_sweep  # noqa: E402 - needs `app`
+# The sweep and reproduction commands live with their packages; they need `app`.
+from uavcharge.reproduce import register as _register_reproduce  # noqa: E402
+from uavcharge.sweep.cli import register as _register_sweep  # noqa: E402
 
 _register_sweep(app)
+_register_reproduce(app)

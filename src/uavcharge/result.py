@@ -75,20 +75,23 @@ class Result:
     def coverage_censored(self) -> bool:
         return not any(e.kind == "mbs" for e in self.events)
 
-    def residual_pct(self, kind: str, when: str = "end") -> NDArray[np.float64]:
+    def residual_pct(self, kind: str, when: str = "end", unit: int = -1) -> NDArray[np.float64]:
         """Residual energy in % of capacity, sorted ascending (Figs. 4-5).
 
-        ``when`` is "end" (last boundary), or "after-stage1" (charging drones right after the
-        last stage-1 charging, Fig. 4). Dropped drones count with 0 %.
+        ``when`` is "end" (the boundary after unit time ``unit``; -1 is the end of the run) or
+        "after-stage1" (charging drones right after stage-1 charging in unit time ``unit``,
+        Fig. 4). Dropped drones count with 0 %.
         """
         cap = self.scenario.drone.battery_capacity_j
+        if when not in ("end", "after-stage1"):
+            raise ValueError(f"when={when!r} is not one of ['end', 'after-stage1']")
         if kind == "charger":
-            e = self.charger_energy_after_stage1_j[-1] if when == "after-stage1" else None
-            e = self.charger_energy_j[-1] if e is None else e
-        elif kind == "mbs":
-            e = self.mbs_energy_j[-1]
+            rows = self.charger_energy_after_stage1_j if when == "after-stage1" else None
+            e = rows[unit] if rows is not None else self.charger_energy_j[unit]
+        elif kind == "mbs" and when == "end":
+            e = self.mbs_energy_j[unit]
         else:
-            raise ValueError(f"kind={kind!r} is not one of ['charger', 'mbs']")
+            raise ValueError(f"kind={kind!r} with when={when!r}: use 'charger' or 'mbs' at 'end'")
         return np.sort(100.0 * e / cap)
 
     def alive_fraction(self) -> pd.DataFrame:

@@ -1,0 +1,182 @@
+"""Reproduce Sec. IV of the paper in one command: figures, tables, REPORT.md and results.json.
+
+``reproduce(out_dir)`` runs every experiment of :func:`experiments.plan` over the seeds, builds
+the tables (:mod:`.tables`), draws the figures (:mod:`.figures`) and writes the report
+(:mod:`.report`). ``register(app)`` adds ``uavcharge reproduce`` to a typer app. See
+docs/reproduce.md.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import time
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+import pandas as pd
+import typer
+
+from uavcharge.reproduce.experiments import (
+    FIG6_HORIZON_S,
+    FIG6_M,
+    FIG6_M_QUICK,
+    QUICK_HORIZON_S,
+    SENSITIVITY_SEEDS,
+    plan,
+    required_policies,
+    tasks,
+)
+from uavcharge.reproduce.runner import RunFailed, default_workers, run_tasks
+
+__all__ = ["ReproduceError", "RunFailed", "register", "reproduce"]
+
+DEFAULT_SEEDS, QUICK_SEEDS = 20, 2
+
+
+class ReproduceError(ValueError):
+    """Bad input (seeds, workers, output folder) or a policy the plan needs is not registered."""
+
+
+def _check_policies(need: dict[str, set[str]]) -> None:
+    from uavcharge import policies
+
+    registries = {"stage1": policies.STAGE1, "stage2": policies.STAGE2, "power": policies.POWER}
+    missing = [
+        f"{stage}: {', '.join(sorted(names - set(registries[stage])))}"
+        for stage, names in need.items()
+        if names - set(registries[stage])
+    ]
+    if missing:
+        raise ReproduceError(
+            "policies not registered in uavcharge.policies (" + "; ".join(missing) + ")"
+        )
+
+
+def _commit() -> str | None:
+    try:
+        out = subprocess.run(
+            ["git", "-C", str(Path(__file__).parent), "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=5,
+            check=True,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None
+
+
+def _scalar_frame(records: list[dict[str, Any]]) -> pd.DataFrame:
+    """One row per run with its scalar fields (arrays left out)."""
+    df = pd.DataFrame(records)
+    arrays = [c for c in df.columns if df[c].map(lambda v: isinstance(v, np.ndarray)).any()]
+    return df.drop(columns=arrays)
+
+
+def reproduce(
+    out_dir: str | Path,
+    seeds: int | None = None,
+    quick: bool = False,
+    workers: int | None = None,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Run the reproduction into ``out_dir``; return the numbers written to results.json.
+
+    ``seeds``: seeds per experiment (default 20, or 2 with ``quick``); the sensitivity
+    section uses at most 10. ``quick``: a 40-min horizon, coarse |M| and V grids, for tests.
+    ``workers``: processes (default one per CPU; 1 runs serially in this process).
+    Raises :class:`ReproduceError` on bad input and :class:`RunFailed` if a simulation raises.
+    """
+    from uavcharge import __version__
+    from uavcharge.reproduce.figures import write_figures
+    from uavcharge.reproduce.report import results_dict, write_report, write_results
+    from uavcharge.reproduce.tables import build_tables, energy_budget
+    from uavcharge.scenario import Scenario
+
+    seeds = (QUICK_SEEDS if quick else DEFAULT_SEEDS) if seeds is None else seeds
+    if not isinstance(seeds, int) or seeds < 1:
+        raise ReproduceError(f"seeds={seeds!r} must be a whole number >= 1")
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise ReproduceError(f"workers={workers!r} must be a whole number >= 1")
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ReproduceError(f"out={str(out)!r} exists and is not a folder")
+    experiments = plan(seeds, quick)
+    _check_policies(required_policies(experiments))
+    try:
+        (out / "tables").mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ReproduceError(f"out={str(out)!r}: cannot create it: {exc.strerror or exc}") from None
+
+    started = time.perf_counter()
+    todo = tasks(experiments)
+    workers = default_workers() if workers is None else workers
+    records = run_tasks(todo, workers=workers, progress=progress)
+    df = pd.DataFrame(records)
+    t = build_tables(df)
+
+    sc = Scenario.preset("paper")
+    if quick:
+        sc = sc.with_overrides({"timing.horizon_s": QUICK_HORIZON_S})
+    figure_paths = write_figures(t, out)
+    for name in ("table2", "table3", "fig6", "queue", "vtradeoff", "ledger", "sensitivity"):
+        getattr(t, name).to_csv(out / "tables" / f"{name}.csv", index=False)
+    pd.DataFrame(t.claims + t.sensitivity_claims).to_csv(out / "tables" / "claims.csv", index=False)
+    _scalar_frame(records).to_csv(out / "runs.csv", index=False)
+    meta = {
+        "seeds": seeds,
+        "quick": quick,
+        "workers": workers,
+        "runs": len(todo),
+        "unique_runs": len({task.run_key for task in todo}),
+        "elapsed_s": time.perf_counter() - started,
+        "horizon_min": sc.timing.horizon_s / 60.0,
+        "n_units": sc.n_units,
+        "unit_time_s": sc.unit_time_s,
+        "slot_s": sc.timing.slot_s,
+        "fig6_m": list(FIG6_M_QUICK if quick else FIG6_M),
+        "fig6_n_chargers": Scenario.preset("paper-coverage").fleet.n_chargers,
+        "fig6_horizon_min": (QUICK_HORIZON_S if quick else FIG6_HORIZON_S) / 60.0,
+        "sensitivity_seeds": min(seeds, SENSITIVITY_SEEDS),
+        "version": __version__,
+        "commit": _commit(),
+    }
+    res = results_dict(t, meta, energy_budget(sc))
+    figures = sorted({p.stem for p in figure_paths})
+    res["meta"]["files"] = sorted(
+        str(p.relative_to(out)) for p in [*figure_paths, out / "REPORT.md", out / "results.json"]
+    )
+    write_report(res, figures, out)
+    write_results(res, out)
+    return res
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``reproduce --out DIR [--seeds N] [--quick] [--workers N]`` to ``app``."""
+
+    @app.command("reproduce")
+    def reproduce_command(
+        out_dir: Annotated[Path, typer.Option("--out", "-o", help="Folder for the report.")],
+        seeds: Annotated[
+            int | None, typer.Option(help="Seeds per experiment (default 20; 2 with --quick).")
+        ] = None,
+        quick: Annotated[bool, typer.Option("--quick", help="Small version, for tests.")] = False,
+        workers: Annotated[
+            int | None, typer.Option(help="Worker processes (default one per CPU).")
+        ] = None,
+    ) -> None:
+        """Reproduce Sec. IV: figures, tables and REPORT.md beside the paper's numbers."""
+        from rich.console import Console
+
+        err = Console(stderr=True)
+        try:
+            res = reproduce(out_dir, seeds=seeds, quick=quick, workers=workers)
+        except ReproduceError as exc:
+            err.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+            raise typer.Exit(2) from None
+        except (RunFailed, OSError) as exc:
+            err.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+            raise typer.Exit(1) from None
+        m = res["meta"]
+        Console().print(f"wrote {out_dir / 'REPORT.md'} ({m['runs']} runs, {m['elapsed_s']:.1f} s)")

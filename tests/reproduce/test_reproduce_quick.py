@@ -1,0 +1,182 @@
+"""``reproduce --quick``: the files it writes, that they hold the same numbers, and that the
+qualitative claims of Sec. IV hold on it where our model shows them (see REPORT.md §7)."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import pytest
+
+from uavcharge.reproduce import reproduce
+from uavcharge.reproduce.report import REPORT_TABLES
+from uavcharge.reproduce.tables import PRIMARY_READING
+
+FIGURES = (
+    "fig4_stage1_residual",
+    "fig5_stage2_residual",
+    "fig6_coverage",
+    "fig7_queue",
+    "fig7_v_tradeoff",
+    "ledger_energy",
+    "coverage_vs_paper",
+)
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
+    out = tmp_path_factory.mktemp("reproduce") / "quick"
+    res = reproduce(out, quick=True, workers=2, progress=False)
+    return out, res
+
+
+def _row(rows: list[dict], **where: Any) -> dict[str, Any]:
+    found = [r for r in rows if all(r[k] == v for k, v in where.items())]
+    assert len(found) == 1, (where, len(found))
+    return found[0]
+
+
+def _claim(res: dict, cid: str, variant: str, reading: str = PRIMARY_READING) -> dict:
+    return _row(res["claims"], id=cid, variant=variant, reading=reading)
+
+
+# --------------------------------------------------------------------------- files
+def test_every_figure_has_png_svg_and_csv(quick) -> None:
+    out, _ = quick
+    for stem in FIGURES:
+        png, svg, csv = (out / f"{stem}.{ext}" for ext in ("png", "svg", "csv"))
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
+        assert "<svg" in svg.read_text(encoding="utf-8")[:500], svg
+        assert len(pd.read_csv(csv)) > 0, csv
+    for name in ("REPORT.md", "results.json", "runs.csv"):
+        assert (out / name).stat().st_size > 0
+    for name in ("table2", "table3", "fig6", "queue", "vtradeoff", "ledger", "sensitivity"):
+        assert len(pd.read_csv(out / "tables" / f"{name}.csv")) > 0
+
+
+def test_results_json_is_what_reproduce_returns(quick) -> None:
+    out, res = quick
+    on_disk = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    assert on_disk == json.loads(json.dumps(res))
+    assert on_disk["meta"]["quick"] is True and on_disk["meta"]["seeds"] == 2
+    assert set(REPORT_TABLES) <= set(on_disk)
+
+
+def _report_tables(text: str) -> dict[str, list[list[str]]]:
+    """Marker name -> rows of cells (header and separator dropped)."""
+    tables: dict[str, list[list[str]]] = {}
+    lines = text.splitlines()
+    for i, line in enumerate(lines):
+        m = re.fullmatch(r"<!-- table:(\w+) -->", line.strip())
+        if not m:
+            continue
+        rows = []
+        for row in lines[i + 3 :]:
+            if not row.startswith("|"):
+                break
+            rows.append([c.strip() for c in row.strip().strip("|").split(" | ")])
+        tables[m.group(1)] = rows
+    return tables
+
+
+def _close(cell: str, value: Any, decimals: int) -> bool:
+    if value is None:
+        return cell == "–"
+    shown = float(cell)
+    if decimals == 4:  # four significant digits
+        return abs(shown - value) <= 5e-4 * abs(value) + 1e-12
+    return abs(shown - value) <= 0.5 * 10.0**-decimals + 1e-9
+
+
+def test_report_tables_show_the_numbers_of_results_json(quick) -> None:
+    out, res = quick
+    tables = _report_tables((out / "REPORT.md").read_text(encoding="utf-8"))
+    assert set(tables) == set(REPORT_TABLES)
+    for name, spec in REPORT_TABLES.items():
+        rows = res[name]
+        assert len(tables[name]) == len(rows), name
+        for cells, row in zip(tables[name], rows, strict=True):
+            assert len(cells) == len(spec), (name, cells)
+            for cell, (header, field, decimals) in zip(cells, spec, strict=True):
+                if decimals is None:
+                    assert cell, (name, header)
+                else:
+                    assert _close(cell, row[field], decimals), (name, header, cell, row[field])
+
+
+def test_figure_csvs_hold_the_table_numbers(quick) -> None:
+    out, res = quick
+    f6 = pd.read_csv(out / "fig6_coverage.csv")
+    for r in res["fig6"]:
+        got = f6[(f6["policy"] == r["policy"]) & (f6["n_mbs"] == r["n_mbs"])]
+        assert got["coverage_units"].item() == pytest.approx(r["coverage_units"])
+    f4 = pd.read_csv(out / "fig4_stage1_residual.csv")
+    for r in res["table2"]:
+        sel = (f4["variant"] == r["variant"]) & (f4["reading"] == r["reading"])
+        curve = f4[sel & (f4["policy"] == r["policy"])]["residual_pct"]
+        # the mean over ranks of the mean sorted curve is the table's mean
+        assert curve.mean() == pytest.approx(r["mean_pct"], abs=1e-4)
+
+
+def test_the_ledger_balances_for_every_policy(quick) -> None:
+    _, res = quick
+    assert res["ledger"] and all(r["rel_error"] < 1e-9 for r in res["ledger"])
+
+
+# --------------------------------------------------------------------------- claims
+def test_stage1_proposed_beats_random_on_mean_and_std_when_stage1_is_isolated(quick) -> None:
+    _, res = quick
+    assert _claim(res, "t2-mean", "isolated")["holds"]
+    assert _claim(res, "t2-std", "isolated")["holds"]
+
+
+def test_stage1_with_table1_fleet_proposed_is_fairer_but_not_richer(quick) -> None:
+    """What our model shows with Table I's fleet: the spread shrinks, the mean does not move
+    (hovering dominates; REPORT.md §1). The paper's higher-mean claim is not asserted here."""
+    _, res = quick
+    assert _claim(res, "t2-std", "table-i")["holds"]
+    assert abs(_claim(res, "t2-mean", "table-i")["values"]["diff"]) < 0.5
+
+
+def test_stage2_paper_beats_both_greedy_orders_where_chargers_are_scarce(quick) -> None:
+    _, res = quick
+    for rival in ("greedy-best", "greedy-worst"):
+        assert _claim(res, f"t3-{rival}", "text")["holds"], rival
+
+
+def test_stage2_with_table1_fleet_the_orders_barely_matter(quick) -> None:
+    """With Table I's 50 chargers for 25 MBS drones every MBS drone is served each round, and
+    the paper's method does not beat the greedy orders (REPORT.md §2): they are within 1 pp."""
+    _, res = quick
+    for rival in ("greedy-best", "greedy-worst"):
+        assert abs(_claim(res, f"t3-{rival}", "table-i")["values"]["diff"]) < 1.0
+
+
+def test_dpp_backlog_stays_bounded_where_min_pa_grows(quick) -> None:
+    _, res = quick
+    assert _claim(res, "q-dpp-bounded", "table-i", "window")["holds"]
+    q = {r["policy"]: r for r in res["queue"]}
+    assert q["max-pa"]["mean_backlog_bits"] < q["dpp"]["mean_backlog_bits"]
+    assert q["dpp"]["mean_backlog_bits"] < q["min-pa"]["mean_backlog_bits"]
+    assert q["min-pa"]["slope_bits_per_slot"] > 1e5  # grows by at least 0.1 Mbit a slot
+
+
+def test_larger_v_trades_power_for_backlog(quick) -> None:
+    _, res = quick
+    dpp = sorted(
+        (r for r in res["vtradeoff"] if r["policy"] == "dpp"), key=lambda r: r["tradeoff_v"]
+    )
+    powers = [r["mean_tx_power_w"] for r in dpp]
+    backlogs = [r["mean_backlog_mbit"] for r in dpp]
+    assert powers == sorted(powers, reverse=True) and backlogs == sorted(backlogs)
+
+
+def test_sensitivity_rows_cover_every_variant(quick) -> None:
+    _, res = quick
+    from uavcharge.reproduce.experiments import SENSITIVITY
+
+    assert [r["variant"] for r in res["sensitivity"]] == list(SENSITIVITY)
+    assert all(r["q_holds"] for r in res["sensitivity"])
