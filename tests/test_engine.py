@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 from uavcharge import Scenario, simulate
 from uavcharge.physics import hover_power_w
+from uavcharge.policies import POWER, STAGE1, STAGE2
 
 CAP = Scenario().drone.battery_capacity_j
 
@@ -35,13 +36,15 @@ def scenarios(draw: st.DrawFn) -> Scenario:
         "timing.mbs_phase_s": draw(st.sampled_from([30.0, 60.0])),
         "timing.horizon_s": draw(st.sampled_from([1200.0, 2400.0])),
         "propulsion.model": draw(st.sampled_from(["rotary-wing", "constant"])),
-        "policy.power": draw(st.sampled_from(["dpp", "max-pa", "min-pa"])),
+        "policy.power": draw(st.sampled_from(sorted(POWER))),
+        "policy.stage1": draw(st.sampled_from(sorted(STAGE1))),
+        "policy.stage2": draw(st.sampled_from(sorted(STAGE2))),
         "policy.keep_return_energy": draw(st.booleans()),
     }
     return Scenario.preset("paper").with_overrides(over)
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(sc=scenarios(), seed=st.integers(0, 2**32 - 1))
 def test_ledger_balances_and_energies_stay_in_bounds(sc: Scenario, seed: int) -> None:
     r = simulate(sc, seed)
@@ -60,6 +63,8 @@ def test_ledger_balances_and_energies_stay_in_bounds(sc: Scenario, seed: int) ->
     assert len(kinds) == len(set(kinds))
     assert np.all(np.diff(r.mbs_alive.astype(int), axis=0) <= 0)
     assert np.all(np.diff(r.charger_alive.astype(int), axis=0) <= 0)
+    # every solve ended with a feasible answer of the policy itself or of the fallback
+    assert set(r.stage1_status) | set(r.stage2_status) <= {"optimal", "feasible", "heuristic"}
     # the ledger's consumption categories are all non-negative
     led = r.ledger
     for v in (led.tower_loss_j, led.transfer_loss_j, led.flight_j, led.hover_j, led.transmit_j):

@@ -300,20 +300,22 @@ def _describe(exc: ValidationError) -> str:
     return "; ".join(parts)
 
 
+_PAPER_POLICIES = {"stage1": "proposed", "stage2": "paper", "power": "dpp"}
+
 PRESETS: dict[str, dict[str, Any]] = {
     # Table I with the paper's policies; open values as documented in docs/model.md.
-    "paper": {"name": "paper", "policy": {"power": "dpp"}},
+    "paper": {"name": "paper", "policy": _PAPER_POLICIES},
     # Fig. 4 / Table II: 25 charging drones and one tower.
     "paper-stage1": {
         "name": "paper-stage1",
         "fleet": {"n_chargers": 25},
-        "policy": {"power": "dpp"},
+        "policy": _PAPER_POLICIES,
     },
     # Fig. 6: |C| = 25, n_i^m = 1 (the |M| axis is swept).
     "paper-coverage": {
         "name": "paper-coverage",
         "fleet": {"n_chargers": 25, "mbs_plates": 1},
-        "policy": {"power": "dpp"},
+        "policy": _PAPER_POLICIES,
     },
     # A short, small run for smoke tests and examples.
     "tiny": {

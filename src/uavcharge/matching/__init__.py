@@ -1,7 +1,7 @@
 """Two-stage charging matching: instances, solvers, registries and verification.
 
 ``solve_stage1(instance, policy)`` and ``solve_stage2(instance, policy)`` work on plain arrays,
-without the engine.
+without the engine. Formulations and proofs: docs/matching.md.
 """
 
 from __future__ import annotations
@@ -11,7 +11,17 @@ from collections.abc import Callable
 import numpy as np
 
 from uavcharge.matching.allocate import fill_energy
-from uavcharge.matching.baselines import random_stage1, random_stage2
+from uavcharge.matching.baselines import (
+    greedy_best_stage1,
+    greedy_best_stage2,
+    greedy_worst_stage1,
+    greedy_worst_stage2,
+    none_stage1,
+    none_stage2,
+    random_stage1,
+    random_stage2,
+)
+from uavcharge.matching.generate import random_stage1_instance, random_stage2_instance
 from uavcharge.matching.instance import (
     MatchResult,
     SolveStatus,
@@ -22,6 +32,9 @@ from uavcharge.matching.instance import (
     stage2_pair_limits,
     stage2_value,
 )
+from uavcharge.matching.stage1 import proposed_stage1
+from uavcharge.matching.stage2 import max_energy_stage2, max_lifetime_stage2, paper_stage2
+from uavcharge.matching.verify import verify_stage1, verify_stage2
 
 __all__ = [
     "STAGE1",
@@ -31,19 +44,37 @@ __all__ = [
     "Stage1Instance",
     "Stage2Instance",
     "fill_energy",
+    "random_stage1_instance",
+    "random_stage2_instance",
     "solve_stage1",
     "solve_stage2",
     "stage1_delivery_j",
     "stage1_eligible",
     "stage2_pair_limits",
     "stage2_value",
+    "verify_stage1",
+    "verify_stage2",
 ]
 
 Stage1Policy = Callable[[Stage1Instance, np.random.Generator, float], MatchResult]
 Stage2Policy = Callable[[Stage2Instance, np.random.Generator, float], MatchResult]
 
-STAGE1: dict[str, Stage1Policy] = {"random": random_stage1}
-STAGE2: dict[str, Stage2Policy] = {"random": random_stage2}
+STAGE1: dict[str, Stage1Policy] = {
+    "proposed": proposed_stage1,
+    "random": random_stage1,
+    "greedy-best": greedy_best_stage1,
+    "greedy-worst": greedy_worst_stage1,
+    "none": none_stage1,
+}
+STAGE2: dict[str, Stage2Policy] = {
+    "paper": paper_stage2,
+    "max-energy": max_energy_stage2,
+    "max-lifetime": max_lifetime_stage2,
+    "random": random_stage2,
+    "greedy-best": greedy_best_stage2,
+    "greedy-worst": greedy_worst_stage2,
+    "none": none_stage2,
+}
 
 
 def _lookup(registry: dict, policy: str, stage: str):
@@ -59,7 +90,7 @@ def solve_stage1(
     rng: np.random.Generator | None = None,
     time_limit_s: float = 10.0,
 ) -> MatchResult:
-    """Solve towers -> charging drones with a registered policy."""
+    """Solve towers -> charging drones with a registered policy (eq. 2-4)."""
     fn = _lookup(STAGE1, policy, "stage1")
     return fn(instance, rng if rng is not None else np.random.default_rng(0), time_limit_s)
 
@@ -70,6 +101,6 @@ def solve_stage2(
     rng: np.random.Generator | None = None,
     time_limit_s: float = 10.0,
 ) -> MatchResult:
-    """Solve charging drones -> MBS drones (with energy amounts) with a registered policy."""
+    """Solve charging drones -> MBS drones, with energy amounts (eq. 5-18), by a policy."""
     fn = _lookup(STAGE2, policy, "stage2")
     return fn(instance, rng if rng is not None else np.random.default_rng(0), time_limit_s)

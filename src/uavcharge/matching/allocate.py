@@ -4,21 +4,32 @@ from __future__ import annotations
 
 import numpy as np
 
-from uavcharge.matching.instance import FloatArray, IntArray, Stage2Instance, stage2_pair_limits
+from uavcharge.matching.instance import (
+    BoolArray,
+    FloatArray,
+    IntArray,
+    Stage2Instance,
+    stage2_pair_limits,
+)
 
 __all__ = ["fill_energy"]
 
 
-def fill_energy(inst: Stage2Instance, assignment: IntArray) -> FloatArray:
+def fill_energy(
+    inst: Stage2Instance,
+    assignment: IntArray,
+    limits: tuple[BoolArray, FloatArray] | None = None,
+) -> FloatArray:
     """Energy e_(i,j) each matched charger sends, [n_chg].
 
     Each pair sends up to its own limit (spare energy, receive-cap share, eq. 17); where an MBS
     drone has several chargers, its free capacity (eq. 14) is shared by water-filling on the
     received energy, so no charger gets more than an equal share unless others are capped lower.
+    Each MBS drone thus receives min(room, sum of its pairs' limits), the most it can.
+    ``limits`` is ``stage2_pair_limits(inst)`` when the caller has it already.
     """
-    eligible, max_send = stage2_pair_limits(inst)
-    n_chg = inst.charger_energy_j.shape[0]
-    send = np.zeros(n_chg)
+    eligible, max_send = stage2_pair_limits(inst) if limits is None else limits
+    send = np.zeros(inst.charger_energy_j.shape[0])
     matched = np.flatnonzero(assignment >= 0)
     if matched.size == 0:
         return send
@@ -27,27 +38,30 @@ def fill_energy(inst: Stage2Instance, assignment: IntArray) -> FloatArray:
         bad = matched[~eligible[rows, matched]]
         raise ValueError(f"fill_energy: chargers {bad.tolist()} are matched to ineligible pairs")
     eta = inst.mbs_eta[rows] * inst.charger_eta[matched]
-    cap_rx = max_send[rows, matched] * eta  # [n_matched] receivable from each pair
-    room = inst.mbs_capacity_j - inst.mbs_energy_j  # [n_mbs]
-    counts = np.bincount(rows, minlength=room.shape[0])
-    single = counts[rows] == 1
-    rx = np.where(single, np.minimum(cap_rx, room[rows]), 0.0)
-    for i in np.flatnonzero(counts > 1):  # only MBS drones with several plates in use
-        idx = np.flatnonzero(rows == i)
-        rx[idx] = _water_fill(cap_rx[idx], room[i])
-    send[matched] = rx / eta
+    room = np.maximum(inst.mbs_capacity_j - inst.mbs_energy_j, 0.0)
+    send[matched] = _water_fill(max_send[rows, matched] * eta, rows, room) / eta
     return send
 
 
-def _water_fill(caps: FloatArray, total: float) -> FloatArray:
-    """Largest equal level L with sum(min(caps, L)) <= total."""
-    if caps.sum() <= total:
-        return caps.copy()
-    order = np.sort(caps)
-    n = order.size
-    prefix = np.concatenate(([0.0], np.cumsum(order)))
-    for k in range(n):  # level lies between order[k-1] and order[k]
-        level = (total - prefix[k]) / (n - k)
-        if level <= order[k]:
-            return np.minimum(caps, level)
-    return caps.copy()  # pragma: no cover - unreachable: caps.sum() > total
+def _water_fill(caps: FloatArray, groups: IntArray, totals: FloatArray) -> FloatArray:
+    """min(caps, L_g) with, per group g, the largest level L_g such that the sum <= totals[g].
+
+    Vectorized over groups: with a group's caps sorted, c_0 <= ... <= c_{n-1}, the level is
+    (total - c_0 - ... - c_{k-1}) / (n - k) for the first k at which it is <= c_k (once that
+    holds it holds for every later k); no such k means all caps fit.
+    """
+    order = np.lexsort((caps, groups))
+    c, g = caps[order], groups[order]
+    starts = np.flatnonzero(np.r_[True, g[1:] != g[:-1]])
+    sizes = np.diff(np.r_[starts, c.size])
+    member = np.repeat(np.arange(starts.size), sizes)
+    pos = np.arange(c.size) - starts[member]
+    before = np.cumsum(c) - c  # sum of all earlier caps, then made per group
+    before -= before[starts][member]
+    level = (totals[g] - before) / (sizes[member] - pos)
+    first = np.minimum.reduceat(np.where(level <= c, pos, sizes[member]), starts)
+    fits = first >= sizes
+    group_level = np.where(fits, np.inf, level[starts + np.minimum(first, sizes - 1)])
+    out = np.empty_like(caps)
+    out[order] = np.minimum(c, group_level[member])
+    return out

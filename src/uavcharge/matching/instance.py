@@ -134,11 +134,11 @@ def stage2_pair_limits(inst: Stage2Instance) -> tuple[BoolArray, FloatArray]:
         - inst.charger_reserve_j[None, :]
     )
     eta = inst.mbs_eta[:, None] * inst.charger_eta[None, :]
-    per_plate_w = inst.mbs_max_rx_power_w / inst.mbs_plates
+    per_plate_w = inst.mbs_max_rx_power_w / np.maximum(inst.mbs_plates, 1)
     rx_cap_send = per_plate_w[:, None] * np.maximum(window, 0.0) / eta
     room_send = (inst.mbs_capacity_j - inst.mbs_energy_j)[:, None] / eta
     max_send = np.minimum(np.minimum(spare, rx_cap_send), room_send)
-    eligible = (window > 0) & (max_send > 0)
+    eligible = (window > 0) & (max_send > 0) & (inst.mbs_plates > 0)[:, None]
     return eligible, np.where(eligible, max_send, 0.0)
 
 

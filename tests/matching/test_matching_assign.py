@@ -1,0 +1,105 @@
+"""The shared pieces: plate-expanded assignment, greedy rule, water-filling, generators."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from matching_cases import all_matchings
+
+from uavcharge.matching import random_stage1_instance, random_stage2_instance
+from uavcharge.matching.allocate import _water_fill
+from uavcharge.matching.assign import b_matching, greedy_b_matching
+
+
+@st.composite
+def b_problems(draw):
+    """Small value matrices with ties, forbidden pairs, plates and must-match rows."""
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    n_rows, n_cols = draw(st.integers(1, 3)), draw(st.integers(1, 5))
+    value = rng.choice([0.0, 1.0, 2.0, 2.5, 7.0], (n_rows, n_cols))
+    allowed = rng.random((n_rows, n_cols)) < 0.7
+    plates = rng.integers(0, 3, n_rows)
+    return value, allowed, plates
+
+
+def _value(value, a):
+    cols = np.flatnonzero(a >= 0)
+    return value[a[cols], cols].sum()
+
+
+@settings(max_examples=80, deadline=None)
+@given(b_problems(), st.booleans())
+def test_b_matching_is_optimal(problem, must):
+    value, allowed, plates = problem
+    feasible = list(all_matchings(allowed, plates))
+    must_match = None
+    if must:  # rows that some feasible matching serves all at once
+        served = [set(a[a >= 0].tolist()) for a in feasible]
+        rows = max(served, key=len)
+        must_match = np.isin(np.arange(plates.size), list(rows))
+        feasible = [a for a in feasible if rows <= set(a[a >= 0].tolist())]
+    a = b_matching(value, allowed, plates, must_match)
+    assert np.all(allowed[a[a >= 0], np.flatnonzero(a >= 0)])
+    assert np.all(np.bincount(a[a >= 0], minlength=plates.size) <= plates)
+    if must_match is not None:
+        assert set(np.flatnonzero(must_match)) <= set(a[a >= 0].tolist())
+    assert _value(value, a) == max(_value(value, b) for b in feasible)
+
+
+def test_b_matching_prunes_to_few_columns_exactly():
+    rng = np.random.default_rng(0)
+    value = rng.random((3, 400))
+    allowed = rng.random((3, 400)) < 0.5
+    a = b_matching(value, allowed, np.array([2, 1, 2]))
+    full = np.where(allowed, value, 0.0)
+    # the optimum on the 5 slots uses only each row's 5 best columns; compare with LSA on all
+    from scipy.optimize import linear_sum_assignment
+
+    slots = np.repeat(np.arange(3), [2, 1, 2])
+    r, c = linear_sum_assignment(full[slots], maximize=True)
+    assert _value(value, a) == pytest.approx(full[slots][r, c].sum())
+
+
+def test_slot_limits_cap_each_plate():
+    value = np.array([[5.0, 4.0, 1.0]])
+    a = b_matching(value, np.ones((1, 3), bool), np.array([2]), slot_limit=np.array([3.0, 1.0]))
+    assert sorted(np.flatnonzero(a >= 0).tolist()) in ([0, 1], [0, 2], [1, 2])
+
+
+def test_greedy_takes_the_best_free_provider_in_order():
+    score = np.array([[3.0, 2.0], [3.0, 1.0]])
+    allowed = np.ones((2, 2), bool)
+    s, p = greedy_b_matching(score, allowed, np.array([1, 0]), np.ones(2, int), np.ones(2, int))
+    assert list(zip(s.tolist(), p.tolist(), strict=True)) == [(1, 0), (0, 1)]
+    # with a budget a served item stops once full
+    s, p = greedy_b_matching(score[:1], allowed[:1], np.array([0]), np.array([2]), np.ones(2, int),
+                             budget=np.array([3.0]))  # fmt: skip
+    assert p.tolist() == [0]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(0.0, 10.0), min_size=1, max_size=6), st.floats(0.0, 40.0))
+def test_water_fill(caps, total):
+    caps = np.asarray(caps)
+    out = _water_fill(caps, np.zeros(caps.size, dtype=np.int64), np.array([total]))
+    assert np.all(out <= caps + 1e-12) and np.all(out >= 0)
+    assert out.sum() == pytest.approx(min(total, caps.sum()), abs=1e-9)
+    level = out.max(initial=0.0)  # nobody capped below the level gets less than the level
+    assert np.all((out >= level - 1e-9) | (out >= caps - 1e-12))
+
+
+def test_generators_follow_table_1():
+    rng = np.random.default_rng(0)
+    s1 = random_stage1_instance(rng, 3, 40)
+    assert s1.tower_plates.tolist() == [4, 4, 4] and s1.phase_s == 60.0
+    assert s1.charge_rate_w[0, 0] == pytest.approx(100 * 0.81 * 0.81)
+    assert np.all(s1.travel_time_s >= 100.0 / 20.0)  # towers on the ground, drones at 100 m
+    soc = s1.charger_energy_j / 321206.4
+    assert soc.min() >= 0.2 and soc.max() <= 1.0
+    s2 = random_stage2_instance(rng, 5, 10, plates=2)
+    assert s2.mbs_plates.tolist() == [2] * 5
+    assert s2.mbs_power_w[0] == pytest.approx(168.5 + 58.6)
+    np.testing.assert_allclose(s2.travel_energy_j, 177.9 * s2.travel_time_s)
+    assert s2.travel_time_s.max() <= np.hypot(1299.0, 750.0) / 20.0
