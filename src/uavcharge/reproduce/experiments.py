@@ -130,8 +130,9 @@ def plan(seeds: int, quick: bool) -> list[Experiment]:
             "fig4", "paper-stage1", s1, "policy.stage1", STAGE1_POLICIES, "stage1", seeds,
             variants={
                 "table-i": {},
-                # Stage 1 isolated: idle chargers park, one MBS drone takes one charger a round.
-                "isolated": {"drone.charger_idle": "land", "fleet.n_mbs": 1},
+                # Stage 1 isolated: stage 2 switched off and idle chargers park, so their
+                # energy moves only through stage 1.
+                "isolated": {"drone.charger_idle": "land", "policy.stage2": "none"},
             },
         ),
         # Fig. 5 / Table III: Table I's 25 MBS and 50 charging drones; the text's 50 / 25 too.

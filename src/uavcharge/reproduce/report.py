@@ -547,9 +547,9 @@ def report_text(res: dict[str, Any], figures: list[str]) -> str:
         "confound the comparison; the last round if no drone drops; this is the reading the "
         "claims use); and at the last round of the horizon. Dropped drones count 0 %. "
         "Fleets: *Table I* (25 MBS drones, idle "
-        "charging drones hover) and *stage 1 isolated* (idle charging drones land, one MBS "
-        "drone, so that stage 2 hardly draws on the charging drones: the closest we can get to "
-        "the paper's stage-1-only picture).\n"
+        "charging drones hover) and *stage 1 isolated* (stage 2 switched off with the `none` "
+        "policy and idle charging drones landed, so that only stage 1 moves their energy: the "
+        "paper's stage-1-only picture).\n"
     )
     w("![Fig. 4](fig4_stage1_residual.png)\n")
     w(_table("table2", t2))
