@@ -254,3 +254,24 @@ def test_an_mbs_drone_at_zero_energy():
         result = solve_stage2(inst, policy)
         assert verify_stage2(inst, result) == [] and result.status != "fallback", policy
     assert 0 in solve_stage2(inst, "paper").assignment
+
+
+def test_milp_survives_a_highs_scheduler_started_with_other_threads() -> None:
+    """HiGHS keeps one thread scheduler per process; a solve elsewhere in the process with
+    another thread count (cvxpy's default, say) must not turn max-energy into a fallback."""
+    import subprocess
+    import sys
+
+    script = """
+import highspy, numpy as np
+h = highspy.Highs(); h.setOptionValue("output_flag", False); h.setOptionValue("threads", 2)
+h.addVar(0.0, 1.0); h.changeColIntegrality(0, highspy.HighsVarType.kInteger); h.run()
+from uavcharge.matching import random_stage2_instance, solve_stage2
+inst = random_stage2_instance(np.random.default_rng(100), 6, 14, 2, mbs_soc=(0.95, 0.99))
+r = solve_stage2(inst, "max-energy")
+print(r.status)
+"""
+    proc = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, check=True, timeout=120
+    )
+    assert proc.stdout.strip().splitlines()[-1] == "optimal", proc.stdout + proc.stderr

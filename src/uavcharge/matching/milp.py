@@ -74,7 +74,14 @@ def solve_milp(
     h.passModel(lp)
     if start is not None and not relax:
         h.setSolution(start.size, np.arange(start.size, dtype=np.int32), start)
-    h.run()
+    if (
+        h.run() == highspy.HighsStatus.kError
+        and h.getModelStatus() == highspy.HighsModelStatus.kNotset
+    ):
+        # HiGHS keeps one thread scheduler per process: another solve in this process (cvxpy's,
+        # say) started it with another thread count, and this run refused to start. Reset it.
+        highspy.Highs.resetGlobalScheduler(True)
+        h.run()
     status = h.getModelStatus()
     info = h.getInfo()
     message = h.modelStatusToString(status)
