@@ -251,7 +251,9 @@ def _milp_energy(
     left = deadline - t0
     if left > _LP_S_PER_PAIR * np.count_nonzero(keep):
         m = _formulate_milp(p, "energy", keep, tau_floor_s)
-        lp = solve_milp(m.c, m.a, m.row_bounds, m.col_bounds, m.integer, left, relax=True)
+        # At most half the time: if the LP does not finish, the Lagrangian bound below still
+        # gets the other half (a longer limit must never give a weaker bound).
+        lp = solve_milp(m.c, m.a, m.row_bounds, m.col_bounds, m.integer, left / 2, relax=True)
         if lp.optimal and lp.loss is not None:
             bound = min(bound, lp.bound)
             slack = bound - value + 1e-7 * max(1.0, abs(bound))
