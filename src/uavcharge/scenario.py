@@ -239,13 +239,7 @@ class Scenario(_Section):
 
     @classmethod
     def from_toml(cls, path: str | Path) -> Scenario:
-        path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise ScenarioError(f"scenario file {str(path)!r} does not exist") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ScenarioError(f"scenario file {str(path)!r} is not valid TOML: {exc}") from None
+        data = read_toml(path, "scenario file")
         base = data.pop("preset", None)
         if base is not None:
             return cls.preset(str(base)).with_overrides(_flatten(data))
@@ -268,6 +262,18 @@ class Scenario(_Section):
 
     def to_toml(self) -> str:
         return tomli_w.dumps(self.model_dump(mode="json"))
+
+
+def read_toml(
+    path: str | Path, what: str, error: type[ScenarioError] = ScenarioError
+) -> dict[str, Any]:
+    """Parse a TOML file; a missing or malformed file raises ``error`` naming it."""
+    try:
+        return tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise error(f"{what} {str(path)!r} does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{what} {str(path)!r} is not valid TOML: {exc}") from None
 
 
 def _is_multiple(value: float, step: float) -> bool:

@@ -16,7 +16,6 @@ A sweep file is TOML::
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -31,7 +30,7 @@ from pydantic import (
     model_validator,
 )
 
-from uavcharge.scenario import Scenario, ScenarioError
+from uavcharge.scenario import Scenario, ScenarioError, read_toml
 
 __all__ = ["SeedRange", "SweepError", "SweepSpec"]
 
@@ -129,12 +128,7 @@ class SweepSpec(BaseModel):
     def from_toml(cls, path: str | Path) -> SweepSpec:
         """Read and validate a sweep file; raise :class:`SweepError` naming the bad field."""
         path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise SweepError(f"sweep file {str(path)!r} does not exist") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise SweepError(f"sweep file {str(path)!r} is not valid TOML: {exc}") from None
+        data = read_toml(path, "sweep file", SweepError)
         try:
             return cls.build(data, base_dir=path.parent)
         except SweepError as exc:
