@@ -72,7 +72,9 @@ def guarded(
     t0 = time.perf_counter()
     arrays = Stage1Arrays(inst) if isinstance(inst, Stage1Instance) else Stage2Arrays(inst)
     try:
-        result = _finish(inst, policy, solve(t0 + time_limit_s, arrays), t0, arrays)
+        # The limit covers the whole call: keep a margin for mapping back and verifying.
+        deadline = t0 + time_limit_s - min(0.05 * time_limit_s, 0.5)
+        result = _finish(inst, policy, solve(deadline, arrays), t0, arrays)
         if isinstance(arrays, Stage1Arrays):
             problems = verify_stage1(inst, result, arrays)
         else:
