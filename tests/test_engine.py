@@ -84,8 +84,8 @@ def test_policies_share_layout_and_traffic_for_one_seed(tiny: Scenario) -> None:
     b = simulate(tiny.with_overrides({"policy.power": "min-pa"}), 5)
     assert np.array_equal(a.mbs_energy_j[0], b.mbs_energy_j[0])
     assert np.array_equal(a.charger_pos_m[0], b.charger_pos_m[0])
-    # Max PA leaves only the last slot's arrivals: Q equals a[t] whenever the queue emptied
-    assert np.all(b.backlog_bits[1:].sum() > a.backlog_bits[1:].sum())
+    # same arrivals, less service: min PA's backlog exceeds Max PA's at every slot after the first
+    assert np.all(b.backlog_bits[2:] > a.backlog_bits[2:])
 
 
 def _lonely_mbs(soc: float, **extra: object) -> Scenario:
