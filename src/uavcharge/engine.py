@@ -18,7 +18,7 @@ from scipy.spatial.distance import cdist
 
 from uavcharge.layout import place
 from uavcharge.ledger import Ledger
-from uavcharge.matching import MatchResult, Stage1Instance, Stage2Instance
+from uavcharge.matching import Stage1Instance, Stage2Instance
 from uavcharge.physics import hover_power_w, propulsion_power_w, tower_charge_j, trip
 from uavcharge.policies import POWER, STAGE1, STAGE2
 from uavcharge.power import PowerProblem, serve
@@ -82,15 +82,6 @@ class _State:
     mbs_alive: NDArray[np.bool_]  # [n_mbs]
     backlog_bits: Array  # [n_mbs]
     level: NDArray[np.int64]  # [n_mbs] last power level chosen
-
-
-def _solve(policy, inst, rng: np.random.Generator, time_limit_s: float) -> MatchResult:
-    """Call a policy, short-circuiting an empty instance (nobody left to match)."""
-    if 0 in inst.shape:
-        n_chg = inst.shape[1]
-        empty = np.full(n_chg, -1, dtype=np.int64)
-        return MatchResult("optimal", empty, np.zeros(n_chg), 0.0, "empty", message="empty")
-    return policy(inst, rng, time_limit_s)
 
 
 def simulate(scenario: Scenario, seed: int = 0) -> Result:
@@ -204,7 +195,7 @@ class _Run:
             travel_energy_j=e_fly,
             phase_s=k.phase_s[0],
         )
-        res = _solve(self.stage1, inst, self.rng_policy, self.sc.policy.solver_time_limit_s)
+        res = self.stage1(inst, self.rng_policy, self.sc.policy.solver_time_limit_s)
         self.solver_time_s += res.solve_time_s
         self.rec_status1.append(res.status)
         sel = np.flatnonzero(res.assignment >= 0)
@@ -260,7 +251,7 @@ class _Run:
             travel_energy_j=committed,
             phase_s=phase,
         )
-        res = _solve(self.stage2, inst, self.rng_policy, sc.policy.solver_time_limit_s)
+        res = self.stage2(inst, self.rng_policy, sc.policy.solver_time_limit_s)
         self.solver_time_s += res.solve_time_s
         self.rec_status2.append(res.status)
         sel = np.flatnonzero(res.assignment >= 0)

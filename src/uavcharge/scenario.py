@@ -301,6 +301,8 @@ def _describe(exc: ValidationError) -> str:
             parts.append(f"{field}: unknown field")
         elif field == "scenario":
             parts.append(msg)
+        elif isinstance(err.get("input"), dict):  # a section's own check names its fields
+            parts.append(f"{field}: {msg}")
         else:
             parts.append(f"{field}={err.get('input')!r}: {msg}")
     return "; ".join(parts)

@@ -15,6 +15,7 @@ from uavcharge.matching import (
     STAGE2,
     Stage2Instance,
     fill_energy,
+    random_stage2_instance,
     solve_stage2,
     stage2_pair_limits,
     stage2_value,
@@ -243,6 +244,12 @@ def test_empty_instances():
         for policy in STAGE2:
             result = solve_stage2(inst, policy)
             assert verify_stage2(inst, result) == [], policy
+    # every MBS drone has dropped: nobody to serve (the engine relies on this)
+    none_left = random_stage2_instance(np.random.default_rng(0), 0, 4)
+    for policy in STAGE2:
+        result = solve_stage2(none_left, policy)
+        assert result.assignment.tolist() == [-1] * 4, policy
+        assert verify_stage2(none_left, result) == [], policy
 
 
 @pytest.mark.filterwarnings("ignore:overflow encountered")

@@ -79,17 +79,16 @@ def greedy_stage2(
 
 
 def _random_b_matching(eligible: BoolArray, plates: IntArray, rng: np.random.Generator) -> IntArray:
-    """Chargers in random order each take a random eligible row that still has a free plate."""
+    """Chargers in random order each take a random eligible row that still has a free plate:
+    the greedy rule with chargers choosing, random keys as scores."""
     n_rows, n_chg = eligible.shape
-    assignment = np.full(n_chg, -1, dtype=np.int64)
-    free = plates.astype(np.int64).copy()
     keys = rng.random((n_rows, n_chg))
-    for j in rng.permutation(n_chg):
-        options = eligible[:, j] & (free > 0)
-        if options.any():
-            row = int(np.argmax(np.where(options, keys[:, j], -1.0)))
-            assignment[j] = row
-            free[row] -= 1
+    order = rng.permutation(n_chg)
+    chargers, rows = greedy_b_matching(
+        keys.T, eligible.T, order, np.ones(n_chg, dtype=np.int64), plates
+    )
+    assignment = np.full(n_chg, -1, dtype=np.int64)
+    assignment[chargers] = rows
     return assignment
 
 

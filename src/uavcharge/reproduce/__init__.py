@@ -169,14 +169,13 @@ def register(app: typer.Typer) -> None:
         """Reproduce Sec. IV: figures, tables and REPORT.md beside the paper's numbers."""
         from rich.console import Console
 
-        err = Console(stderr=True)
+        from uavcharge.cli import fail  # late: uavcharge.cli imports this module
+
         try:
             res = reproduce(out_dir, seeds=seeds, quick=quick, workers=workers)
         except ReproduceError as exc:
-            err.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
-            raise typer.Exit(2) from None
+            raise fail(str(exc)) from None
         except (RunFailed, OSError) as exc:
-            err.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
-            raise typer.Exit(1) from None
+            raise fail(str(exc), 1) from None
         m = res["meta"]
         Console().print(f"wrote {out_dir / 'REPORT.md'} ({m['runs']} runs, {m['elapsed_s']:.1f} s)")

@@ -116,5 +116,6 @@ def register(app: typer.Typer) -> None:
 
 
 def _fail(message: str) -> None:
-    _err.print(f"[red]error:[/] {escape(message)}")
-    raise typer.Exit(2)
+    from uavcharge.cli import fail  # late: uavcharge.cli imports this module
+
+    raise fail(message)
