@@ -185,7 +185,8 @@ class Result:
             "tower_output_j": self.ledger.tower_output_j,
             "energy_delivered_to_mbs_j": float(self.extra.get("delivered_to_mbs_j", 0.0)),
             "ledger_rel_error": self.ledger.rel_error,
-            "solver_fallbacks": sum(
+            # solves that hit their time limit or fell back to the greedy answer
+            "solves_cut_short": sum(
                 s in ("fallback", "feasible") for s in self.stage1_status + self.stage2_status
             ),
             "elapsed_s": self.elapsed_s,

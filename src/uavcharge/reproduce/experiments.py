@@ -227,7 +227,7 @@ def _scalars(result: Result) -> dict[str, Any]:
         "mean_tx_power_w",
         "mean_backlog_bits",
         "ledger_rel_error",
-        "solver_fallbacks",
+        "solves_cut_short",
         "elapsed_s",
     )
     out: dict[str, Any] = {k: s[k] for k in keep}
