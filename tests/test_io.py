@@ -231,7 +231,7 @@ def test_load_run_reads_every_file_back_typed(tmp_path) -> None:
     assert run.scenario == sc and run.seed == 2
     assert run.events == result.events and len(run.events) > 0  # exact instants, through CSV
     assert run.ledger == result.ledger
-    assert run.summary == json.loads(json.dumps(result.summary))
+    assert run.summary == result.summary == json.loads(json.dumps(result.summary.to_dict()))
     np.testing.assert_array_equal(run.per_boundary("mbs"), result.mbs_energy_j)
     np.testing.assert_array_equal(
         run.per_boundary("charger", "tower")[:-1], result.stage1_assignment

@@ -20,6 +20,7 @@ if TYPE_CHECKING:
     from uavcharge.ledger import Ledger
     from uavcharge.policies import register_policy
     from uavcharge.result import DropEvent, Result
+    from uavcharge.summary import RunSummary, SummaryError
     from uavcharge.state import State
 
 __all__ = [
@@ -34,11 +35,13 @@ __all__ = [
     "Problem",
     "Result",
     "RunRecord",
+    "RunSummary",
     "Scenario",
     "ScenarioError",
     "Simulation",
     "SimulationError",
     "State",
+    "SummaryError",
     "energy_budget",
     "load_run",
     "register_policy",
@@ -65,6 +68,8 @@ _LAZY = {
     "register_policy": "uavcharge.policies",
     "DropEvent": "uavcharge.result",
     "Result": "uavcharge.result",
+    "RunSummary": "uavcharge.summary",
+    "SummaryError": "uavcharge.summary",
     "State": "uavcharge.state",
 }
 

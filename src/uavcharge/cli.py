@@ -4,6 +4,7 @@ reproduce, show and animate commands)."""
 from __future__ import annotations
 
 import tomllib
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -143,7 +144,7 @@ def run(
     out.print(f"wrote {len(paths)} files to {escape(out_dir)}", highlight=False, soft_wrap=True)
 
 
-def summary_table(summary: dict[str, Any], title: str) -> Table:
+def summary_table(summary: Mapping[str, object], title: str) -> Table:
     """The summary as a two-column table; every text is literal (no rich markup)."""
     table = Table(title=escape(title), show_header=True, header_style="bold")
     table.add_column("metric")

@@ -23,7 +23,7 @@ import math
 import os
 import secrets
 import shutil
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, fields
 from pathlib import Path
 from types import TracebackType
@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 from uavcharge.ledger import Ledger
 from uavcharge.result import DropEvent, Result
 from uavcharge.scenario import Scenario, ScenarioError
+from uavcharge.summary import RunSummary, SummaryError
 
 __all__ = [
     "OPTIONAL_FILES",
@@ -87,7 +88,10 @@ class ResultError(ValueError):
 def check_finite(result: Result) -> None:
     """Raise :class:`ResultError` naming the first non-finite number in the summary, the
     ledger or the recorded arrays of ``result``."""
-    tables = {"summary": result.summary, "ledger": result.ledger.to_dict()}
+    tables: dict[str, Mapping[str, object]] = {
+        "summary": result.summary,
+        "ledger": result.ledger.to_dict(),
+    }
     for table, values in tables.items():
         for key, value in values.items():
             if isinstance(value, float) and not math.isfinite(value):
@@ -260,7 +264,9 @@ def _writers(result: Result, slots: bool) -> dict[str, Callable[[IO[bytes]], Any
         return lambda fh: fh.write(body.encode("utf-8"))
 
     writers: dict[str, Callable[[IO[bytes]], Any]] = {
-        "summary.json": text(json.dumps(result.summary, indent=2, allow_nan=False) + "\n"),
+        "summary.json": text(
+            json.dumps(result.summary.to_dict(), indent=2, allow_nan=False) + "\n"
+        ),
         "ledger.json": text(json.dumps(result.ledger.to_dict(), indent=2, allow_nan=False) + "\n"),
         "events.csv": text(result.events_frame().to_csv(index=False)),
         "timeseries.parquet": lambda fh: result.timeseries().to_parquet(fh, index=False),
@@ -323,7 +329,7 @@ class RunRecord:
     path: Path
     scenario: Scenario
     seed: int
-    summary: dict[str, Any]
+    summary: RunSummary
     ledger: Ledger
     events: tuple[DropEvent, ...]
     timeseries: pd.DataFrame
@@ -380,16 +386,13 @@ def load_run(path: str | os.PathLike[str]) -> RunRecord:
         scenario = Scenario.from_toml(d / "scenario.toml")
     except ScenarioError as exc:
         raise RunFileError(f"{d / 'scenario.toml'}: {exc}") from None
-    summary = _read(d / "summary.json", _json_object)
-    seed = summary.get("seed")
-    if not isinstance(seed, int):
-        raise RunFileError(f"{d / 'summary.json'}: seed={seed!r} is not an integer")
+    summary = _read(d / "summary.json", _summary)
     ledger = _read(d / "ledger.json", _json_object)
     slots = d / OPTIONAL_FILES[0]
     return RunRecord(
         path=d,
         scenario=scenario,
-        seed=seed,
+        seed=summary.seed,
         summary=summary,
         ledger=_read(
             d / "ledger.json",
@@ -416,6 +419,13 @@ def _json_object(path: Path) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise RunFileError(f"{path}: expected a JSON object, got {type(data).__name__}")
     return data
+
+
+def _summary(path: Path) -> RunSummary:
+    try:
+        return RunSummary.from_json(path.read_bytes())
+    except SummaryError as exc:
+        raise RunFileError(f"{path}: {exc}") from None
 
 
 def _events(frame: pd.DataFrame) -> tuple[DropEvent, ...]:

@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 
 from uavcharge.ledger import Ledger
 from uavcharge.scenario import Scenario
+from uavcharge.summary import RunSummary
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -217,7 +218,7 @@ class Result:
         )
 
     @cached_property
-    def summary(self) -> dict[str, float | int | bool | str]:
+    def summary(self) -> RunSummary:
         """Flat metrics of the run (what ``summary.json`` and a sweep row hold)."""
         charger = self.residual_pct("charger")
         charger_s1 = self.residual_pct("charger", "after-stage1")
@@ -225,37 +226,37 @@ class Result:
         alive = self.mbs_alive[1:]
         served = alive.sum()
         backlog = self.backlog_bits[1:].astype(np.float64)
-        return {
-            "scenario": self.scenario.name,
-            "seed": self.seed,
-            "policy_stage1": self.scenario.policy.stage1,
-            "policy_stage2": self.scenario.policy.stage2,
-            "policy_power": self.scenario.policy.power,
-            "n_mbs": int(mbs.size),
-            "n_chargers": int(charger.size),
-            "horizon_s": self.horizon_s,
-            "coverage_time_s": self.coverage_time_s,
-            "coverage_units": self.coverage_time_s / self.scenario.unit_time_s,
-            "coverage_censored": self.coverage_censored,
-            "mbs_drops": sum(e.kind == "mbs" for e in self.events),
-            "charger_drops": sum(e.kind == "charger" for e in self.events),
-            "mbs_alive_fraction_end": float(self.mbs_alive[-1].mean()),
-            "charger_alive_fraction_end": float(self.charger_alive[-1].mean()),
-            "mbs_residual_mean_pct": float(mbs.mean()),
-            "mbs_residual_std_pct": float(mbs.std()),
-            "charger_residual_mean_pct": float(charger.mean()),
-            "charger_residual_std_pct": float(charger.std()),
-            "charger_after_stage1_mean_pct": float(charger_s1.mean()),
-            "charger_after_stage1_std_pct": float(charger_s1.std()),
-            "mean_tx_power_w": float(self.tx_power_w[alive].mean()) if served else 0.0,
-            "mean_backlog_bits": float(backlog[alive].mean()) if served else 0.0,
-            "final_backlog_bits": float(backlog[-1][alive[-1]].mean()) if alive[-1].any() else 0.0,
-            "tower_output_j": self.ledger.tower_output_j,
-            "energy_delivered_to_mbs_j": float(self.extra.get("delivered_to_mbs_j", 0.0)),
-            "ledger_rel_error": self.ledger.rel_error,
+        return RunSummary(
+            scenario=self.scenario.name,
+            seed=self.seed,
+            policy_stage1=self.scenario.policy.stage1,
+            policy_stage2=self.scenario.policy.stage2,
+            policy_power=self.scenario.policy.power,
+            n_mbs=int(mbs.size),
+            n_chargers=int(charger.size),
+            horizon_s=self.horizon_s,
+            coverage_time_s=self.coverage_time_s,
+            coverage_units=self.coverage_time_s / self.scenario.unit_time_s,
+            coverage_censored=self.coverage_censored,
+            mbs_drops=sum(e.kind == "mbs" for e in self.events),
+            charger_drops=sum(e.kind == "charger" for e in self.events),
+            mbs_alive_fraction_end=float(self.mbs_alive[-1].mean()),
+            charger_alive_fraction_end=float(self.charger_alive[-1].mean()),
+            mbs_residual_mean_pct=float(mbs.mean()),
+            mbs_residual_std_pct=float(mbs.std()),
+            charger_residual_mean_pct=float(charger.mean()),
+            charger_residual_std_pct=float(charger.std()),
+            charger_after_stage1_mean_pct=float(charger_s1.mean()),
+            charger_after_stage1_std_pct=float(charger_s1.std()),
+            mean_tx_power_w=float(self.tx_power_w[alive].mean()) if served else 0.0,
+            mean_backlog_bits=float(backlog[alive].mean()) if served else 0.0,
+            final_backlog_bits=float(backlog[-1][alive[-1]].mean()) if alive[-1].any() else 0.0,
+            tower_output_j=self.ledger.tower_output_j,
+            energy_delivered_to_mbs_j=float(self.extra.get("delivered_to_mbs_j", 0.0)),
+            ledger_rel_error=self.ledger.rel_error,
             # solves that hit their time limit or fell back to the greedy answer
-            "solves_cut_short": sum(
+            solves_cut_short=sum(
                 s in ("fallback", "feasible") for s in self.stage1_status + self.stage2_status
             ),
-            "elapsed_s": self.elapsed_s,
-        }
+            elapsed_s=self.elapsed_s,
+        )

@@ -97,7 +97,7 @@ class RunTrack:
             backlog_time_s=np.arange(n_q) * result.scenario.timing.slot_s,
             backlog_bits=result.backlog_bits.astype(np.float64),
             ledger=result.ledger.to_dict(),
-            summary=dict(result.summary),
+            summary=result.summary.to_dict(),
         )
 
     @classmethod
@@ -143,7 +143,7 @@ class RunTrack:
             backlog_time_s=np.arange(n_u + 1) * sc.unit_time_s,
             backlog_bits=col(mbs, "backlog_bits", n_m),
             ledger=run.ledger.to_dict(),
-            summary=run.summary,
+            summary=run.summary.to_dict(),
         )
 
     @classmethod
