@@ -20,8 +20,8 @@ if TYPE_CHECKING:
     from uavcharge.ledger import Ledger
     from uavcharge.policies import register_policy
     from uavcharge.result import DropEvent, Result
-    from uavcharge.summary import RunSummary, SummaryError
     from uavcharge.state import State
+    from uavcharge.summary import RunSummary, SummaryError
 
 __all__ = [
     "PRESETS",

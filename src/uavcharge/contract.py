@@ -107,29 +107,32 @@ class PolicyContext:
     @property
     def charger_pos_m(self) -> FloatArray:
         """[n_cols, 3] position of each column's charging drone."""
-        return self._need_state().charger_pos_m[self.cols]
+        s, _, cols = self._need_state()
+        return s.charger_pos_m[cols]
 
     @property
     def row_pos_m(self) -> FloatArray:
         """[n_rows, 3] position of each row: its tower (stage 1) or MBS drone (stage 2)."""
-        s = self._need_state()
+        s, rows, _ = self._need_state()
         where = s.tower_pos_m if s.pending == "stage1" else s.mbs_pos_m
-        return where[self.rows]
+        return where[rows]
 
     @property
     def previous_rows(self) -> IntArray:
         """[n_cols] the row each column served in this stage last unit time, or -1 (none, or
         that row's drone has since dropped)."""
-        s = self._need_state()
-        before = (s.stage1_assignment if s.pending == "stage1" else s.stage2_assignment)[self.cols]
-        row_of = np.full(max(int(before.max(initial=-1)), int(self.rows.max(initial=-1))) + 2, -1)
-        row_of[self.rows] = np.arange(self.rows.size)
+        s, rows, cols = self._need_state()
+        before = (s.stage1_assignment if s.pending == "stage1" else s.stage2_assignment)[cols]
+        row_of = np.full(max(int(before.max(initial=-1)), int(rows.max(initial=-1))) + 2, -1)
+        row_of[rows] = np.arange(rows.size)
         return np.where(before >= 0, row_of[before], -1)
 
-    def _need_state(self) -> State:
-        if self.state is None or self.rows is None or self.cols is None:
+    def _need_state(self) -> tuple[State, IntArray, IntArray]:
+        """The state, rows and columns of a context inside a simulation."""
+        state, rows, cols = self.state, self.rows, self.cols
+        if state is None or rows is None or cols is None:
             raise ValueError("this context has no simulation state (the instance was solved alone)")
-        return self.state
+        return state, rows, cols
 
 
 class PowerContext:
@@ -248,4 +251,6 @@ class PowerPolicy(Protocol):
     ) -> IntArray: ...
 
 
-AnyPolicy = Stage1Policy | Stage2Policy | PowerPolicy | Callable[..., Any]
+# A Stage1Policy, Stage2Policy or PowerPolicy: which one, the registry knows by its kind only at
+# run time, so callers see a plain callable (a union would make every call check all three).
+AnyPolicy = Callable[..., Any]

@@ -37,7 +37,7 @@ from uavcharge.physics import (
     tower_charge_j,
     trip,
 )
-from uavcharge.policies import PolicySpec, check_scenario
+from uavcharge.policies import Kind, PolicySpec, check_scenario
 from uavcharge.power import PowerProblem, compiled_pays, serve, serve_builtin, serve_slots
 from uavcharge.result import DropEvent, Result
 from uavcharge.scenario import PropulsionConfig, Scenario, require_scenario, require_seed
@@ -238,7 +238,7 @@ class Simulation:
 
     def __init__(self, scenario: Scenario, seed: int = 0) -> None:
         self.scenario = scenario = require_scenario(scenario)
-        self._specs: dict[str, PolicySpec] = check_scenario(scenario)
+        self._specs: dict[Kind, PolicySpec] = check_scenario(scenario)
         self.k = _Constants.of(scenario)
         self.seed = require_seed(seed)
         self.reset()
@@ -511,9 +511,9 @@ class Simulation:
         """
         started = time.perf_counter()
         if self._empty_status is None:
-            self._empty_status = tuple(
-                self._answer(build().problem, None).status
-                for build in (self._build_stage1, self._build_stage2)
+            self._empty_status = (
+                self._answer(self._build_stage1().problem, None).status,
+                self._answer(self._build_stage2().problem, None).status,
             )
         u0, per_unit = self._unit, sum(self.k.phase_slots)
         n = to_unit - u0
@@ -721,8 +721,13 @@ class Simulation:
     ) -> MatchResult:
         """A complete, verified :class:`MatchResult`, or :class:`PolicyError`."""
         inst, arrays = prob.instance, prob.context.arrays
-        verify = verify_stage1 if prob.kind == "stage1" else verify_stage2
         labels = (prob.rows, prob.cols)
+
+        def verify(res: MatchResult) -> list[str]:
+            if isinstance(inst, Stage1Instance):  # prob.kind == "stage1"
+                return verify_stage1(inst, res, arrays, objective=False, labels=labels)
+            return verify_stage2(inst, res, arrays, objective=False, labels=labels)
+
         a = np.asarray(assignment)
         n_cols = inst.shape[1]
         if a.shape != (n_cols,) or (a.size and not np.issubdtype(a.dtype, np.integer)):
@@ -734,9 +739,7 @@ class Simulation:
             # The stage's own rule completes a bare assignment, once it is known to be legal.
             probe = MatchResult(status, a, np.zeros(n_cols), 0.0, name)  # type: ignore[arg-type]
             problems = [
-                p
-                for p in verify(inst, probe, arrays, objective=False, labels=labels)
-                if prob.kind == "stage2" or not p.startswith("eq. (4)")
+                p for p in verify(probe) if prob.kind == "stage2" or not p.startswith("eq. (4)")
             ]
             if problems:
                 raise self._fail(who, problems[0], len(problems) - 1)
@@ -745,7 +748,7 @@ class Simulation:
             e = np.asarray(energy, dtype=float)
             result = MatchResult(status, a, e, float("nan"), name)  # type: ignore[arg-type]
             result = replace(result, solve_time_s=time.perf_counter() - started)
-        problems = verify(inst, result, arrays, objective=False, labels=labels)
+        problems = verify(result)
         if problems:
             raise self._fail(who, problems[0], len(problems) - 1)
         return result
@@ -781,6 +784,8 @@ class Simulation:
         k, s = self.k, self.s
         rows, cols = built.problem.rows, built.problem.cols
         t_fly, t_start = built.t_fly, built.t_start
+        if t_start is None:
+            raise SimulationError("a stage-2 problem was built without its transfer starts")
         phase = k.phase_s[1]
         sel = (res.assignment >= 0).nonzero()[0]
         chg, r = cols[sel], res.assignment[sel]
@@ -799,7 +804,8 @@ class Simulation:
             received = np.zeros((n_slots, n_m))
             received[:, mbs] = per_slot
         else:
-            received = np.bincount(
+            # with weights bincount is float64 (numpy's stubs type every bincount as integers)
+            received = np.bincount(  # type: ignore[assignment]
                 (np.arange(n_slots)[:, None] * n_m + mbs[None, :]).ravel(),
                 weights=per_slot.ravel(),
                 minlength=n_slots * n_m,
@@ -888,9 +894,8 @@ class Simulation:
             return np.full(n_m, k.phase_s[phase])
         traffic = self.scenario.traffic
         mean_packets = traffic.arrival_rate_bps * k.slot_s / traffic.packet_bits
-        arrivals = self._rng_traffic.poisson(mean_packets, size=(n, n_m)) * float(
-            traffic.packet_bits
-        )
+        packets = self._rng_traffic.poisson(mean_packets, size=(n, n_m))  # [n, n_m]
+        arrivals = (packets * float(traffic.packet_bits)).astype(np.float64, copy=False)
         if trusted:
             levels, backlog = self._serve_in_service(spec, alive0, arrivals)
             return self._phase_physics(phase, unit, t0, received_j, alive0, levels, backlog)
@@ -957,8 +962,8 @@ class Simulation:
             in_service = (steps < first[None, :]) & alive0[None, :]
             radiates = w > 0
             # Queues freeze at the drop.
-            frozen = np.where(first > 0, backlog[np.maximum(first - 1, 0), cols], s.backlog_bits)
-            frozen = np.where(alive0, frozen, s.backlog_bits)
+            held = np.where(first > 0, backlog[np.maximum(first - 1, 0), cols], s.backlog_bits)
+            frozen: Array | None = np.where(alive0, held, s.backlog_bits)
             drop_t = np.where(drops, (first + frac_drop) * k.slot_s, k.phase_s[phase])
         else:
             # Nobody drops: w is 1 for the drones in service and 0 for the others, so its sum
@@ -992,7 +997,7 @@ class Simulation:
         self.rec_mbs_alive[self.slot + 1 : self.slot + n + 1] = in_service
         s.backlog_bits = backlog[-1].astype(float)
         s.level = np.where(alive0, levels[-1], s.level)
-        newly = drops.nonzero()[0]
+        newly = np.flatnonzero(drops)
         for i in newly:
             self._drop("mbs", int(i), phase, unit, t0, float(drop_t[i]), self.slot)
         self.ledger.lost_with_drops_j += float(s.mbs_energy_j[newly].sum())

@@ -20,7 +20,7 @@ import importlib
 import importlib.util
 import re
 import sys
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from importlib.metadata import entry_points
 from pathlib import Path
@@ -84,7 +84,7 @@ class PolicySpec:
         return doc.splitlines()[0] if doc else ""
 
 
-_BUILTIN: dict[Kind, dict[str, AnyPolicy]] = {"stage1": STAGE1, "stage2": STAGE2, "power": POWER}
+_BUILTIN: dict[Kind, Mapping[str, AnyPolicy]] = {"stage1": STAGE1, "stage2": STAGE2, "power": POWER}
 _REGISTRY: dict[Kind, dict[str, PolicySpec]] = {
     kind: {name: PolicySpec(kind, name, fn, "uavcharge", True) for name, fn in table.items()}
     for kind, table in _BUILTIN.items()
@@ -95,7 +95,7 @@ _entry_points_loaded = False
 def _check_kind(kind: str) -> Kind:
     if kind not in KINDS:
         raise PluginError(f"policy kind {kind!r} is not one of {list(KINDS)}")
-    return kind  # type: ignore[return-value]
+    return kind
 
 
 def register_policy(kind: str, name: str, *, replace: bool = False) -> Callable[[F], F]:

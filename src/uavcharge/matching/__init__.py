@@ -6,7 +6,8 @@ without the engine. Formulations and proofs: docs/matching.md.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from typing import TypeVar
 
 import numpy as np
 
@@ -76,6 +77,8 @@ __all__ = [
 Stage1Policy = Callable[[Stage1Instance, PolicyContext], MatchResult]
 Stage2Policy = Callable[[Stage2Instance, PolicyContext], MatchResult]
 
+P = TypeVar("P")
+
 STAGE1: dict[str, Stage1Policy] = {
     "proposed": proposed_stage1,
     "random": random_stage1,
@@ -105,7 +108,7 @@ STAGE2: dict[str, Stage2Policy] = {
 }
 
 
-def _lookup(registry: dict, policy: str, stage: str):
+def _lookup(registry: Mapping[str, P], policy: str, stage: str) -> P:
     try:
         return registry[policy]
     except KeyError:

@@ -19,7 +19,7 @@ energy (its room, eq. 14, is not yet full).
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -187,7 +187,8 @@ def _policy(
     """A registry policy ``fn(inst, ctx)``; its answer is ``match(inst, ctx.rng, arrays)``,
     ``fallback(inst, arrays=arrays)`` if that fails."""
 
-    def policy(inst, ctx: PolicyContext) -> MatchResult:
+    # inst: either stage's instance, the stage of ``match`` and ``fallback``
+    def policy(inst: Any, ctx: PolicyContext) -> MatchResult:
         return guarded(
             inst,
             name,
@@ -238,7 +239,9 @@ def _random2(inst: Stage2Instance, rng: np.random.Generator, arrays: Stage2Array
     return _random_b_matching(arrays.limits[0], inst.mbs_plates, rng)
 
 
-def _none(inst: Stage1Instance | Stage2Instance, _rng: np.random.Generator, _arrays) -> IntArray:
+def _none(
+    inst: Stage1Instance | Stage2Instance, _rng: np.random.Generator, _arrays: object
+) -> IntArray:
     return np.full(inst.shape[1], -1, dtype=np.int64)
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any, overload
 
 import numpy as np
 
@@ -56,12 +57,30 @@ def check_time(deadline: float, step: str) -> None:
         raise TimeUp(f"time limit reached before {step}")
 
 
+@overload
+def guarded(
+    inst: Stage1Instance,
+    policy: str,
+    time_limit_s: float,
+    solve: Callable[[float, Stage1Arrays], Solution],
+    fallback: Callable[[Stage1Arrays], IntArray],
+    arrays: Stage1Arrays | None = None,
+) -> MatchResult: ...
+@overload
+def guarded(
+    inst: Stage2Instance,
+    policy: str,
+    time_limit_s: float,
+    solve: Callable[[float, Stage2Arrays], Solution],
+    fallback: Callable[[Stage2Arrays], IntArray],
+    arrays: Stage2Arrays | None = None,
+) -> MatchResult: ...
 def guarded(
     inst: Instance,
     policy: str,
     time_limit_s: float,
-    solve: Callable[[float, Arrays], Solution],
-    fallback: Callable[[Arrays], IntArray],
+    solve: Callable[[float, Any], Solution],
+    fallback: Callable[[Any], IntArray],
     arrays: Arrays | None = None,
 ) -> MatchResult:
     """``solve(deadline, arrays)``, map back, verify; on any failure ``fallback(arrays)``.
@@ -77,10 +96,11 @@ def guarded(
         # The limit covers the whole call: keep a margin for mapping back and verifying.
         deadline = t0 + time_limit_s - min(0.05 * time_limit_s, 0.5)
         result = finish(inst, policy, solve(deadline, arrays), t0, arrays)
+        # the arrays are of the instance and carry it typed by its stage
         if isinstance(arrays, Stage1Arrays):
-            problems = verify_stage1(inst, result, arrays)
+            problems = verify_stage1(arrays.inst, result, arrays)
         else:
-            problems = verify_stage2(inst, result, arrays)
+            problems = verify_stage2(arrays.inst, result, arrays)
         if problems:
             raise RuntimeError(f"solution fails verification: {'; '.join(problems[:3])}")
         return result
@@ -97,14 +117,14 @@ def finish(inst: Instance, policy: str, sol: Solution, t0: float, arrays: Arrays
     extra = dict(sol.extra)
     if isinstance(arrays, Stage1Arrays):
         energy[matched] = arrays.delivery[a[matched], matched]
-        objective = stage1_objective(inst, a)
+        objective = stage1_objective(arrays.inst, a)
         extra["delivered_j"] = float(energy.sum())
     else:
-        energy = fill_energy(inst, a, arrays.limits)
-        objective = stage2_objective(inst, policy, a, energy, arrays)
-        received = received_j(inst, a, energy)
+        energy = fill_energy(arrays.inst, a, arrays.limits)
+        objective = stage2_objective(arrays.inst, policy, a, energy, arrays)
+        received = received_j(arrays.inst, a, energy)
         extra["received_j"] = float(received.sum())
-        extra["min_time_to_drop_s"] = min_time_to_drop_s(inst, received)
+        extra["min_time_to_drop_s"] = min_time_to_drop_s(arrays.inst, received)
     return MatchResult(
         status=sol.status,
         assignment=a,

@@ -192,7 +192,7 @@ class Stage1Instance:
 
     @property
     def shape(self) -> tuple[int, int]:
-        return self.travel_time_s.shape  # type: ignore[return-value]
+        return self.travel_time_s.shape
 
 
 @dataclass(frozen=True, slots=True)
@@ -226,7 +226,7 @@ class Stage2Instance:
 
     @property
     def shape(self) -> tuple[int, int]:
-        return self.travel_time_s.shape  # type: ignore[return-value]
+        return self.travel_time_s.shape
 
 
 @dataclass(frozen=True, slots=True)

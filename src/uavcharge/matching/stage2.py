@@ -17,10 +17,13 @@ mixed-integer programs solved by HiGHS.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike
 from scipy.sparse.csgraph import maximum_bipartite_matching
 
 from uavcharge.contract import PolicyContext
@@ -33,6 +36,7 @@ from uavcharge.matching.instance import (
     FloatArray,
     IntArray,
     MatchResult,
+    SolveStatus,
     Stage2Instance,
 )
 from uavcharge.matching.milp import MIP_REL_GAP, MilpOutcome, solve_milp
@@ -85,7 +89,12 @@ def _pairs(inst: Stage2Instance, arrays: Stage2Arrays) -> _Pairs:
 
 
 # --------------------------------------------------------------------------- policies
-def _exact_policy(name: str, solver, doc: str, pairs: bool = True):
+def _exact_policy(
+    name: str,
+    solver: Callable[[Stage2Instance, Any, float], Solution],
+    doc: str,
+    pairs: bool = True,
+) -> Callable[[Stage2Instance, PolicyContext], MatchResult]:
     """A registry policy ``fn(inst, ctx)`` for ``solver(inst, p, deadline)``, where ``p`` is
     the instance's :class:`_Pairs` (its :class:`Stage2Arrays` when ``pairs`` is False)."""
 
@@ -279,7 +288,7 @@ def _milp_energy(
         assignment = _map_back(m, out.x, p.eligible.shape[1])
     extra["bound"] = min(bound, max(out.bound, value))
     extra["pairs_in_milp"] = float(m.pair_i.size)
-    status = "optimal" if out.optimal else "feasible"
+    status: SolveStatus = "optimal" if out.optimal else "feasible"
     return Solution(assignment, status, f"MILP (HiGHS): {out.message}", extra)
 
 
@@ -340,7 +349,7 @@ def _max_lifetime(inst: Stage2Instance, p: _Pairs, deadline: float) -> Solution:
     """
     tau_s, complete = _bottleneck(p, deadline)
     if np.all(p.plates <= 1):
-        status = "optimal" if complete else "feasible"
+        status: SolveStatus = "optimal" if complete else "feasible"
         assignment = _lifetime_assignment(p, tau_s, np.ones(p.plates.size, bool))
         return Solution(assignment, status, "bottleneck assignment", {"tau_s": tau_s})
     tau_ub = float((p.tau0_s + np.minimum(p.room_j, _most_j(p)) / p.power_w).min())
@@ -508,7 +517,14 @@ def _formulate_milp(
     lo: list[FloatArray] = []
     hi: list[FloatArray] = []
 
-    def add(row: IntArray, col: IntArray, val: FloatArray, lower, upper, n_rows: int) -> None:
+    def add(
+        row: IntArray,
+        col: IntArray,
+        val: FloatArray,
+        lower: ArrayLike,
+        upper: ArrayLike,
+        n_rows: int,
+    ) -> None:
         rows.append(row + sum(b.size for b in lo))
         cols.append(col)
         vals.append(val)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from functools import cached_property
-from typing import get_args
+from typing import SupportsIndex, get_args
 
 import numpy as np
 
@@ -87,7 +87,10 @@ def received_j(inst: Stage2Instance, assignment: IntArray, send_j: FloatArray) -
     matched = assignment >= 0
     rows = assignment[matched]
     rx = send_j[matched] * inst.charger_eta[matched] * inst.mbs_eta[rows]
-    return np.bincount(rows, weights=rx, minlength=inst.mbs_energy_j.shape[0])
+    # numpy's stubs type every bincount as integers; with weights it is float64
+    return np.bincount(  # type: ignore[return-value]
+        rows, weights=rx, minlength=inst.mbs_energy_j.shape[0]
+    )
 
 
 def time_to_drop_s(inst: Stage2Instance, received: FloatArray | float = 0.0) -> FloatArray:
@@ -231,7 +234,9 @@ def verify_stage2(
 Labels = tuple[IntArray, IntArray]  # (name of each row, name of each column)
 
 
-def _namers(labels: Labels | None) -> tuple[Callable[[int], int], Callable[[int], int]]:
+def _namers(
+    labels: Labels | None,
+) -> tuple[Callable[[SupportsIndex], int], Callable[[SupportsIndex], int]]:
     if labels is None:
         return int, int
     rows, cols = labels
