@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -85,7 +87,7 @@ def test_ledger_balances_and_energies_stay_in_bounds(sc: Scenario, seed: int) ->
 
 def test_same_seed_same_result_and_seeds_differ(tiny: Scenario) -> None:
     a, b, c = simulate(tiny, 3), simulate(tiny, 3), simulate(tiny, 4)
-    assert a.summary | {"elapsed_s": 0} == b.summary | {"elapsed_s": 0}
+    assert replace(a.summary, elapsed_s=0.0) == replace(b.summary, elapsed_s=0.0)
     assert np.array_equal(a.mbs_energy_j, b.mbs_energy_j)
     assert np.array_equal(a.backlog_bits, b.backlog_bits)
     assert not np.array_equal(a.mbs_energy_j, c.mbs_energy_j)

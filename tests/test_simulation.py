@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pickle
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -49,7 +50,8 @@ def test_step_loop_is_simulate(small: Scenario) -> None:
         units += 1
     assert units == small.n_units and sim.pending is None
     _same_run(sim.result(), simulate(small, 3))
-    assert sim.result().summary | {"elapsed_s": 0} == simulate(small, 3).summary | {"elapsed_s": 0}
+    got, expected = sim.result().summary, simulate(small, 3).summary
+    assert replace(got, elapsed_s=0.0) == replace(expected, elapsed_s=0.0)
 
 
 def test_decisions_from_outside_replay_a_policy(small: Scenario) -> None:

@@ -429,9 +429,8 @@ def _summary(path: Path) -> RunSummary:
 
 
 def _events(frame: pd.DataFrame) -> tuple[DropEvent, ...]:
+    columns = (frame[c].tolist() for c in ("time_s", "slot", "unit", "phase", "kind", "index"))
     return tuple(
-        DropEvent(
-            float(r.time_s), int(r.slot), int(r.unit), str(r.phase), str(r.kind), int(r.index)
-        )
-        for r in frame.itertuples(index=False)
+        DropEvent(float(t), int(slot), int(unit), str(phase), str(kind), int(index))
+        for t, slot, unit, phase, kind, index in zip(*columns, strict=True)
     )

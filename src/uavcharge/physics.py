@@ -31,8 +31,8 @@ def rotary_wing_power_w(speed_mps: ArrayLike, cfg: PropulsionConfig) -> NDArray[
     inner = np.sqrt(1.0 + v**4 / (4.0 * v0**4)) - v**2 / (2.0 * v0**2)
     # inner >= 0 analytically; clip the rounding error at high V before the square root.
     induced = cfg.induced_w * np.sqrt(np.maximum(inner, 0.0))
-    parasite = 0.5 * cfg.fuselage_drag_ratio * cfg.air_density_kg_m3
-    parasite *= cfg.rotor_solidity * cfg.rotor_disc_area_m2 * v**3
+    drag = 0.5 * cfg.fuselage_drag_ratio * cfg.air_density_kg_m3
+    parasite = drag * (cfg.rotor_solidity * cfg.rotor_disc_area_m2 * v**3)
     return blade + induced + parasite
 
 
@@ -65,7 +65,7 @@ def flight_energy_j(
 ) -> NDArray[np.float64]:
     """Propulsion energy of a flight of ``time_s`` at constant speed, f_e x time (eq. 8)."""
     if np.ndim(speed_mps) == 0:  # one speed for all: its power once per configuration
-        return _power_at(float(speed_mps), cfg) * np.asarray(time_s)
+        return _power_at(float(np.asarray(speed_mps)), cfg) * np.asarray(time_s)
     return propulsion_power_w(np.asarray(speed_mps, dtype=float), cfg) * np.asarray(time_s)
 
 

@@ -164,9 +164,11 @@ def serve_slots(
     ctx._levels = levels
     for t in range(n_slots):  # eq. (25) needs Q[t]: sequential in time, vectorized over drones
         ctx._t = t
-        lv = yield q, ctx
+        answer = yield q, ctx
         if check is not None:
-            lv = _checked(lv, q.shape, problem.levels_w.size, check, ctx)
+            lv = _checked(answer, q.shape, problem.levels_w.size, check, ctx)
+        else:
+            lv = np.asarray(answer)
         levels[t] = lv
         q = np.maximum(q - problem.bits_per_slot[lv], 0.0) + arrivals_bits[t]
         backlog[t] = q

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -87,7 +87,12 @@ class Result:
     def coverage_censored(self) -> bool:
         return not any(e.kind == "mbs" for e in self.events)
 
-    def residual_pct(self, kind: str, when: str = "end", unit: int = -1) -> NDArray[np.float64]:
+    def residual_pct(
+        self,
+        kind: Literal["mbs", "charger"],
+        when: Literal["end", "after-stage1"] = "end",
+        unit: int = -1,
+    ) -> NDArray[np.float64]:
         """Residual energy in % of capacity, sorted ascending (Figs. 4-5).
 
         ``when`` is "end" (the boundary after unit time ``unit``; -1 is the end of the run) or

@@ -61,8 +61,9 @@ KINDS = ("mbs", "charger")  # the two drone kinds
 
 def _real(default: float, lo: float, hi: float, *, above: bool = False) -> Any:
     """A finite float field in [lo, hi] (in (lo, hi] when ``above``)."""
-    low = {"gt": lo} if above else {"ge": lo}
-    return Field(default, **low, le=hi, allow_inf_nan=False)
+    if above:
+        return Field(default, gt=lo, le=hi, allow_inf_nan=False)
+    return Field(default, ge=lo, le=hi, allow_inf_nan=False)
 
 
 def _count(default: int, lo: int, hi: int) -> Any:
@@ -158,7 +159,11 @@ def _unset_copy(model: type[_Section], name: str, doc: str, skip: tuple[str, ...
     """``model`` with every field optional, default None ("not set"), ranges unchanged: one
     definition of each range serves the shared section and the per-kind one."""
     fields: dict[str, Any] = {
-        field: (info.annotation | None, FieldInfo.merge_field_infos(info, default=None))
+        # every field of a section is annotated (FieldInfo types annotation as optional)
+        field: (
+            info.annotation | None,  # type: ignore[operator]
+            FieldInfo.merge_field_infos(info, default=None),
+        )
         for field, info in model.model_fields.items()
         if field not in skip
     }
@@ -413,7 +418,7 @@ class Scenario(_Section):
                 raise ValueError(
                     f"initial.{kind}_soc_low={low} must not exceed {kind}_soc_high={high}"
                 )
-            drop = self.airframe(kind).drop_soc  # type: ignore[arg-type]
+            drop = self.airframe(kind).drop_soc
             if low <= drop:
                 raise ValueError(
                     f"initial.{kind}_soc_low={low} must be above {self._drop_name(kind)}={drop}"

@@ -81,11 +81,12 @@ class DispatchCore:
         return self.observe()
 
     def observe(self) -> dict[str, NDArray[np.float32]]:
-        return self.scales.dispatch(self.sim, self.sim.state)
+        sim = self._live()
+        return self.scales.dispatch(sim, sim.state)
 
     def masks(self) -> NDArray[np.bool_]:
         """[n_chg, n_mbs + 1] the choices feasible alone (see :mod:`uavcharge.envs.repair`)."""
-        return allowed_pairs(self.sim)
+        return allowed_pairs(self._live())
 
     def step(self, action: ArrayLike) -> tuple[float, bool, bool, dict[str, Any]]:
         """Unit k's stage 2 from ``action``, then unit k+1's stage 1: (reward, terminated,
@@ -127,14 +128,19 @@ class DispatchCore:
         policy stream, which a random stage-1 policy shares.
         """
         spec = get_policy("stage2", name or self.scenario.policy.stage2)
-        prob = self.sim.problem()
+        prob = self._live().problem()
         assignment = np.asarray(prob.decision(spec.fn(prob.instance, prob.context)).assignment)
         return np.where(assignment >= 0, assignment, self.n_mbs).astype(np.int64)
 
     # ------------------------------------------------------------------ reading
+    def _live(self) -> Simulation:
+        if self.sim is None:
+            raise RuntimeError("no episode yet: call reset()")
+        return self.sim
+
     def _read_events(self) -> NDArray[np.int64]:
         """New drops since the last call: MBS drop instants recorded; [MBS, charger] counts."""
-        new = self.sim.events[self._n_events :]
+        new = self._live().events[self._n_events :]
         self._n_events += len(new)
         mbs = [(e.index, e.time_s) for e in new if e.kind == "mbs"]
         for i, t in mbs:
@@ -149,11 +155,12 @@ class DispatchCore:
 
     def _terms(self, drops: NDArray[np.int64]) -> dict[str, float]:
         mbs_drops, charger_drops = drops
-        t0, t1 = self._t, self.sim.time_s
+        sim = self._live()
+        t0, t1 = self._t, sim.time_s
         u = self.scenario.unit_time_s
         served = np.clip(self._drop_s, t0, t1) - t0  # [n_mbs] time in service in the window
         first = np.clip(self._drop_s.min(), t0, t1) - t0
-        delivered = self.sim.delivered_to_mbs_j
+        delivered = sim.delivered_to_mbs_j
         terms = {
             "in-service": float(served.sum() / u),
             "coverage": float(first / u),
@@ -215,7 +222,7 @@ class ChargingDispatchEnv(gym.Env):
         return self.core.scenario
 
     @property
-    def sim(self) -> Simulation:
+    def sim(self) -> Simulation | None:
         """The simulation underneath (after the first reset)."""
         return self.core.sim
 
@@ -226,7 +233,7 @@ class ChargingDispatchEnv(gym.Env):
         super().reset(seed=seed)
         sim_seed = next_seed(seed, self.np_random)
         obs = self.core.reset(sim_seed)
-        return self._obs(obs), {"seed": sim_seed, "unit": 0, "time_s": self.sim.time_s}
+        return self._obs(obs), {"seed": sim_seed, "unit": 0, "time_s": self.core._live().time_s}
 
     def step(self, action: ArrayLike) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         reward, terminated, truncated, info = self.core.step(action)

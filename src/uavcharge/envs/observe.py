@@ -15,6 +15,7 @@ stage-2 instance), never computed by physics of its own. The scales:
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import gymnasium as gym
 import numpy as np
@@ -83,7 +84,9 @@ class Observation:
         self.space = gym.spaces.flatten_space(dict_space) if self.flat else dict_space
 
     def __call__(self, obs: dict[str, F32]) -> dict[str, F32] | F32:
-        return gym.spaces.flatten(self.dict_space, obs) if self.flat else obs
+        if self.flat:  # flatten is typed for every kind of space; of a Dict of Boxes: one array
+            return cast(F32, gym.spaces.flatten(self.dict_space, obs))
+        return obs
 
 
 class Scales:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -74,7 +74,7 @@ class ChargingDispatchParallelEnv(ParallelEnv):
             self._rng = np.random.default_rng(seed)
         sim_seed = next_seed(seed, self._rng)
         self._obs = self.core.reset(sim_seed)
-        alive = self.core.sim.state.charger_alive
+        alive = self.core._live().state.charger_alive
         self.agents = [a for a, j in self._index.items() if alive[j]]
         info = {"seed": sim_seed, "unit": 0}
         return self._agent_obs(self.agents), {a: dict(info) for a in self.agents}
@@ -89,8 +89,11 @@ class ChargingDispatchParallelEnv(ParallelEnv):
         live = self.agents
         reward, terminated, truncated, info = self.core.step(joint)
         self._obs = self.core.observe()
-        alive = self.core.sim.state.charger_alive
-        changed = self.core.last_repair.changed
+        alive = self.core._live().state.charger_alive
+        fixed = self.core.last_repair
+        if fixed is None:  # core.step sets it
+            raise RuntimeError("the step left no repair record")
+        changed = fixed.changed
         done = {a: bool(terminated or not alive[self._index[a]]) for a in live}
         trunc = {a: bool(truncated and not done[a]) for a in live}
         infos = {a: {**info, "repaired_me": bool(changed[self._index[a]])} for a in live}
@@ -100,7 +103,8 @@ class ChargingDispatchParallelEnv(ParallelEnv):
 
     def state(self) -> NDArray[np.float32]:
         """The whole fleet, as the single-agent env's flat observation."""
-        return gym.spaces.flatten(self._global_space, self._obs)
+        # flatten is typed for every kind of space; of a Dict of Boxes it is one float32 array
+        return cast(NDArray[np.float32], gym.spaces.flatten(self._global_space, self._obs))
 
     def _agent_obs(self, agents: list[str]) -> dict[str, dict[str, NDArray]]:
         rows = Scales.agents(self._obs)

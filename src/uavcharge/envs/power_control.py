@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from uavcharge.contract import PowerContext
-from uavcharge.engine import Simulation
+from uavcharge.engine import PowerSlot, Simulation
 from uavcharge.envs.observe import Observation, Scales, power_space
 from uavcharge.envs.rewards import POWER_REWARDS, POWER_TERMS, weights
 from uavcharge.envs.scenario import env_scenario, next_seed
@@ -74,8 +74,12 @@ class PowerControlEnv(gym.Env):
             np.full(self.scenario.fleet.n_mbs, n_levels, dtype=np.int64)
         )
         self.sim: Simulation | None = None
-        self._slots: Generator | None = None  # the phase in progress; None once the run is done
+        # the phase in progress; None once the run is done
+        self._slots: Generator[PowerSlot, ArrayLike, None] | None = None
         self._over = True
+        self._q: NDArray[np.float64]  # [n_mbs] Q[t] at the slot to decide (set by reset)
+        self._ctx: PowerContext
+        self._phase: int
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -95,7 +99,9 @@ class PowerControlEnv(gym.Env):
         if self._over:
             raise RuntimeError("the episode is over: call reset()")
         levels = np.asarray(action, dtype=np.int64)
-        q, ctx = self._q, self._ctx
+        q, ctx, slots = self._q, self._ctx, self._slots
+        if slots is None:  # a run that is done is over
+            raise RuntimeError("the episode is over: call reset()")
         problem = ctx.problem
         serving = ctx.in_service  # [n_mbs] at the slot's start
         v_e = problem.tradeoff_v * problem.energy_j[levels]
@@ -103,7 +109,7 @@ class PowerControlEnv(gym.Env):
         dpp = -((v_e - q * problem.bits_per_slot[levels]) * serving).sum()
         rf = (problem.energy_j[levels] * serving).sum()
         try:
-            self._q, self._ctx = self._slots.send(levels)
+            self._q, self._ctx = slots.send(levels)
         except StopIteration:
             self._open_phase()
         alive = self._alive()
@@ -128,19 +134,25 @@ class PowerControlEnv(gym.Env):
     def _open_phase(self) -> None:
         """The next phase's first slot (its stage decision by the scenario's policy), or the
         end of the run."""
-        if self.sim.done:
+        sim = self._live()
+        if sim.done:
             self._slots = None
             return
-        self._slots = self.sim.advance_slots()
-        self._phase = 0 if self.sim.pending == "stage1" else 1
-        q, self._ctx = next(self._slots)
+        self._slots = slots = sim.advance_slots()
+        self._phase = 0 if sim.pending == "stage1" else 1
+        q, self._ctx = next(slots)
         self._q = np.array(q, dtype=np.float64)
 
+    def _live(self) -> Simulation:
+        if self.sim is None:
+            raise RuntimeError("no episode yet: call reset()")
+        return self.sim
+
     def _alive(self) -> NDArray[np.bool_]:
-        return self._ctx.in_service if self._slots is not None else self.sim.state.mbs_alive
+        return self._ctx.in_service if self._slots is not None else self._live().state.mbs_alive
 
     def _backlog_now(self) -> NDArray[np.float32]:
-        q = self._q if self._slots is not None else self.sim.state.backlog_bits
+        q = self._q if self._slots is not None else self._live().state.backlog_bits
         return self.scales.backlog(q)
 
     def _observe(self) -> Any:
@@ -148,12 +160,13 @@ class PowerControlEnv(gym.Env):
             ctx: PowerContext = self._ctx
             obs = self.scales.power(self._q, ctx.soc, ctx.in_service, self._phase, ctx.time_s)
         else:
-            st = self.sim.state
+            st = self._live().state
             obs = self.scales.power(
                 st.backlog_bits, st.mbs_soc, st.mbs_alive, 1, self.scales.horizon_s
             )
         return self._obs(obs)
 
     def _where(self) -> dict[str, int]:
-        slot = self._ctx.slot if self._slots is not None else self.sim.slot
-        return {"unit": self.sim.unit, "slot": int(slot)}
+        sim = self._live()
+        slot = self._ctx.slot if self._slots is not None else sim.slot
+        return {"unit": sim.unit, "slot": int(slot)}

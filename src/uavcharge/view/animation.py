@@ -117,7 +117,7 @@ def _mp4(frames: list[NDArray[np.uint8]], path: Path, fps: float, dpi: int) -> N
     h, w = frames[0].shape[:2]
     carrier = Figure(figsize=(w / dpi, h / dpi), dpi=dpi)
     picture = carrier.figimage(frames[0])
-    writer = FFMpegWriter(fps=fps, bitrate=2400)
+    writer = FFMpegWriter(fps=fps, bitrate=2400)  # type: ignore[arg-type]  # ffmpeg takes any rate
     with writer.saving(carrier, path, dpi):
         for f in frames:
             picture.set_data(f)

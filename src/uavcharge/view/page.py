@@ -818,7 +818,7 @@ def _typed(a: NDArray) -> dict[str, str] | list:
     a = np.asarray(a)
     if a.size == 0:
         return [None]  # a trace with no point would drop out of the legend
-    kind = np.float32 if a.dtype.kind == "f" else np.int32
+    kind: type[np.number[Any]] = np.float32 if a.dtype.kind == "f" else np.int32
     if a.dtype.kind in "iub" and a.size and np.abs(a).max() > 2**31 - 1:
         kind = np.float64
     a = np.ascontiguousarray(a, dtype=np.float32 if a.ndim == 2 else kind)

@@ -8,7 +8,7 @@ For notebooks (``uavcharge.plot``) and for the frames of ``uavcharge animate``. 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -83,7 +83,10 @@ def draw_map(ax: Axes, track: RunTrack, sc: Scene) -> None:
     """Draw scene ``sc`` of ``track`` on ``ax`` (which it clears)."""
     ax.clear()
     geo = track.scenario.map
-    width_in = ax.get_position().width * ax.figure.get_figwidth()
+    fig = ax.get_figure(root=True)
+    if fig is None:
+        raise ValueError("draw_map needs axes on a figure")
+    width_in = ax.get_position().width * fig.get_figwidth()
     mbs_d, chg_d = (d * 72.0 / 96.0 for d in marker_px(track, width_in * 96.0))  # px -> pt
     ax.set_xlim(-0.02 * geo.width_m, 1.02 * geo.width_m)
     ax.set_ylim(-0.04 * geo.height_m, 1.08 * geo.height_m)
@@ -94,12 +97,13 @@ def draw_map(ax: Axes, track: RunTrack, sc: Scene) -> None:
     ax.set_axisbelow(True)
     legs = np.stack([sc.leg_from_m[:, :2], sc.leg_to_m[:, :2]], axis=1)  # [n_legs, 2, 2]
     if sc.phase == 0:
-        ax.add_collection(
-            LineCollection(legs, colors=ACTIVITY_STYLE[0][0], linestyles=":", lw=1.0, zorder=1)
-        )
+        # an [n, 2, 2] array of segments, as matplotlib documents (its stubs say Sequence)
+        lines = LineCollection(legs, colors=ACTIVITY_STYLE[0][0], linestyles=":", lw=1.0, zorder=1)  # type: ignore[arg-type]
+        ax.add_collection(lines)
     elif sc.phase == 1:
         color = ACTIVITY_STYLE[TRANSFER][0]
-        ax.add_collection(LineCollection(legs, colors=color, lw=1.2, zorder=1))
+        lines = LineCollection(legs, colors=color, lw=1.2, zorder=1)  # type: ignore[arg-type]
+        ax.add_collection(lines)
         mid, texts = link_labels(sc, geo.height_m)
         for (x, y), text in zip(mid, texts, strict=True):
             ax.text(x, y, text, color=color, fontsize=6.5, ha="center", va="center", zorder=6)
@@ -154,7 +158,9 @@ def draw_map(ax: Axes, track: RunTrack, sc: Scene) -> None:
         color, (_, marker), hollow = ACTIVITY_STYLE[code]
         idx = sc.activity == code
         size = (chg_d * (0.9 if hollow or code == DROPPED else 1.0)) ** 2
-        style = {"facecolor": "none", "edgecolor": color} if hollow else {"color": color}
+        style: dict[str, Any] = (
+            {"facecolor": "none", "edgecolor": color} if hollow else {"color": color}
+        )
         ax.scatter(
             sc.charger_pos_m[idx, 0],
             sc.charger_pos_m[idx, 1],
@@ -186,7 +192,7 @@ def draw_strips(ax: Axes, st: Strips, horizon_s: float, until_s: float | None = 
     r = np.arange(1, n, 2)
     ax.add_collection(
         PolyCollection(
-            [[(0, y), (end, y), (end, y + 1), (0, y + 1)] for y in r],
+            [[(0, y), (end, y), (end, y + 1), (0, y + 1)] for y in r.tolist()],
             facecolor="#f3f3f3",
             edgecolor="none",
             zorder=0,
@@ -206,7 +212,7 @@ def draw_strips(ax: Axes, st: Strips, horizon_s: float, until_s: float | None = 
         rects[..., 0] /= 60.0
         ax.add_collection(
             PolyCollection(
-                rects,
+                rects,  # type: ignore[arg-type]  # an [n, 4, 2] array, as for LineCollection
                 facecolor=to_rgba((red / 255, green / 255, blue / 255), alpha),
                 edgecolor="none",
                 zorder=1,

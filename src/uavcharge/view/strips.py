@@ -4,7 +4,7 @@ as bands behind it. The geometry, shared by the HTML viewer and the matplotlib p
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -56,7 +56,7 @@ def strip_rows(drop_s: Array, cap: int) -> IntArray:
 def strips(track: RunTrack, legs: Trips, kind: Kind, cap: int) -> Strips:
     """The strips of one drone kind; at most ``cap`` rows (the first drones to drop)."""
     c, u_s = track.scenario.timing.charge_phase_s, track.unit_s
-    t0 = np.arange(track.n_units) * u_s  # [n_units]
+    t0 = np.arange(track.n_units, dtype=np.float64) * u_s  # [n_units]
     if kind == "mbs":
         drop, energy = track.mbs_drop_s, track.mbs_energy_j
     elif kind == "charger":
@@ -70,7 +70,7 @@ def strips(track: RunTrack, legs: Trips, kind: Kind, cap: int) -> Strips:
     u2, j2 = np.nonzero(~np.isnan(legs.transfer_start_s))
     begin = t0[u2] + c + legs.transfer_start_s[u2, j2]
     end = t0[u2] + u_s
-    raw: dict[str, tuple[IntArray, Array, Array]] = {}
+    raw: dict[str, tuple[NDArray[np.integer[Any]], Array, Array]] = {}
     if kind == "mbs":
         who = track.stage2_assignment[u2, j2]
         raw[BAND_TRANSFER] = (who, begin, np.minimum(end, drop[who]))  # none after a drop
@@ -79,9 +79,9 @@ def strips(track: RunTrack, legs: Trips, kind: Kind, cap: int) -> Strips:
         raw[BAND_TOWER] = (j1, t0[u1] + legs.tower_leg_s[u1, j1], t0[u1] + c)
         raw[BAND_TRANSFER] = (j2, begin, end)
     bands = {}
-    for name, (who, b, e) in raw.items():
-        keep = (row_of[who] >= 0) & (e > b)
-        bands[name] = (row_of[who][keep], b[keep], e[keep])
+    for name, (drones, b, e) in raw.items():
+        keep = (row_of[drones] >= 0) & (e > b)
+        bands[name] = (row_of[drones][keep], b[keep], e[keep])
     # SoC polyline: the boundary values; the first boundary past a drop becomes (drop, 0)
     t_b = np.broadcast_to(np.arange(track.n_units + 1) * u_s, (rows.size, track.n_units + 1))
     soc = energy[:, rows].T / track.capacity_j(kind)  # [n_rows, n_units + 1]
