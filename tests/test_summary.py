@@ -110,8 +110,8 @@ def test_a_bad_summary_file_fails_load_run_naming_the_file_and_the_key(tmp_path:
         load_run(out)
     assert str(caught.value) == f"{path}: key 'mbs_drops' is missing"
     for text, why in [
-        ("[1, 2]", "not a JSON object of the run's metrics"),
-        ("{", "not a JSON object of the run's metrics: Invalid JSON"),
+        ("[1, 2]", "summary.json: expected a JSON object, got list$"),
+        ("{", r"summary.json: not valid JSON \(EOF while parsing"),
         (json.dumps({**data, "mbs_drops": 0}).replace("600.0", "NaN", 1), "=nan: "),
     ]:
         path.write_text(text)

@@ -124,10 +124,11 @@ class RunSummary(Mapping[str, SummaryValue]):
             return _adapter().validate_json(text)
         except ValidationError as exc:
             error = exc.errors(include_url=False)[0]
+            if error["type"] == "json_invalid":
+                raise SummaryError(f"not valid JSON ({error['ctx']['error']})") from None
             if not error["loc"]:
-                raise SummaryError(
-                    f"not a JSON object of the run's metrics: {error['msg']}"
-                ) from None
+                got = type(error["input"]).__name__
+                raise SummaryError(f"expected a JSON object, got {got}") from None
             key = error["loc"][0]
             if error["type"] == "missing":
                 raise SummaryError(f"key {key!r} is missing") from None

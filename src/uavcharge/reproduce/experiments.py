@@ -136,7 +136,6 @@ def plan(seeds: int, quick: bool) -> list[Experiment]:
     sens_s1 = {k: {**v, **s1} for k, v in SENSITIVITY.items()}
     sens_s2 = {k: {**v, **s2} for k, v in SENSITIVITY.items()}
     sens_pw = {k: {**v, **pw} for k, v in SENSITIVITY.items()}
-    sens = {"seeds": sens_seeds}
     fig4_fleets = {
         "table-i": {},
         # Stage 1 isolated: stage 2 switched off and idle chargers park, so their energy moves
@@ -177,15 +176,15 @@ def plan(seeds: int, quick: bool) -> list[Experiment]:
         # Sensitivity: the key comparisons with one open parameter changed at a time.
         Experiment(
             "sens-stage1", "paper-stage1", s1, "policy.stage1", SENS_STAGE1, "stage1",
-            variants=sens_s1, **sens,
+            variants=sens_s1, seeds=sens_seeds,
         ),
         Experiment(
             "sens-stage2", "paper", s2, "policy.stage2", SENS_STAGE2, "stage2",
-            variants=sens_s2, **sens,
+            variants=sens_s2, seeds=sens_seeds,
         ),
         Experiment(
             "sens-power", "paper", pw, "policy.power", SENS_POWER, "queue",
-            variants=sens_pw, **sens,
+            variants=sens_pw, seeds=sens_seeds,
         ),
         # Robustness: Tables II-III and Fig. 6 against every reading of the greedy baselines.
         # Each holds its main experiment's policies too (the same runs, shared), so that its
@@ -233,7 +232,7 @@ def with_policies(
 
 def tasks(experiments: list[Experiment]) -> list[Task]:
     """Every (experiment, variant, policy, parameter, seed) of the plan, in a stable order."""
-    out = []
+    out: list[Task] = []
     for exp in experiments:
         for variant, extra in exp.variants.items():
             for policy in exp.policies:

@@ -5,6 +5,7 @@ of the data it plots, written side by side. Every function takes tables from
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
 
@@ -15,8 +16,12 @@ import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from numpy.typing import ArrayLike
 
 from uavcharge.reproduce.tables import LEDGER_SINKS, Tables
+
+if TYPE_CHECKING:
+    from matplotlib.typing import RcKeyType
 
 __all__ = ["LABELS", "write_figures"]
 
@@ -52,7 +57,7 @@ STYLE = {
     "max-pa": ("#d62728", None),
     "min-pa": ("#2ca02c", None),
 }
-RC = {
+RC: dict[RcKeyType, Any] = {
     "font.size": 8,
     "axes.labelsize": 8,
     "axes.titlesize": 8,
@@ -88,11 +93,20 @@ def _save(fig: Figure, data: pd.DataFrame, out_dir: Path, stem: str) -> list[Pat
     return paths
 
 
-def _line(ax: Axes, x, y, policy: str, low=None, high=None, **kw) -> None:
+def _line(
+    ax: Axes,
+    x: ArrayLike,
+    y: ArrayLike,
+    policy: object,
+    low: ArrayLike | None = None,
+    high: ArrayLike | None = None,
+    **kw: Any,
+) -> None:
+    policy = str(policy)  # a group key of the policy column
     color, marker = STYLE.get(policy, ("k", None))
     kw.setdefault("marker", marker)
     ax.plot(x, y, color=color, label=LABELS.get(policy, policy), **kw)
-    if low is not None:
+    if low is not None and high is not None:  # a band between them
         ok = np.isfinite(low) & np.isfinite(high)
         ax.fill_between(
             np.asarray(x)[ok],
@@ -159,7 +173,7 @@ def fig6(t: Tables, out_dir: Path) -> list[Path]:
     for policy, g in d.groupby("policy", sort=False):
         y, h = g["coverage_units"], g["coverage_units_ci"].fillna(0.0)
         _line(ax, g["n_mbs"], y, policy, y - h, y + h)
-        color, marker = STYLE.get(policy, ("k", None))
+        color, marker = STYLE.get(str(policy), ("k", None))
         ax_c.plot(g["n_mbs"], g["censored_fraction"], color=color, marker=marker)
     ax.set_ylabel("coverage-time [unit times]")
     ax.legend(loc="upper right", ncol=2)
@@ -178,9 +192,10 @@ def fig7(t: Tables, out_dir: Path) -> list[Path]:
         _line(ax, g["slot"], g["mean_backlog_bits"] / 1e6, policy)
         _line(ax1, g["slot"], g["drone0_seed0_backlog_bits"] / 1e6, policy)
     q = t.queue.set_index("policy")
-    if "dpp" in q.index and np.isfinite(q.at["dpp", "stable_after_slots"]):
+    stable = q["stable_after_slots"]
+    if "dpp" in q.index and np.isfinite(stable.at["dpp"]):
         ax.axvline(
-            q.at["dpp", "stable_after_slots"],
+            stable.at["dpp"],
             color="k",
             ls="--",
             lw=0.8,

@@ -352,7 +352,8 @@ def _reading_lines(verdicts: list[dict]) -> list[str]:
         text = reading_summary(verdicts, table, variant, reading)
         if text:
             when = _row(verdicts, table=table, variant=variant, reading=reading)
-            t = "" if when["time_min"] is None else f" (t = {when['time_min']:g} min)"
+            at = None if when is None else when["time_min"]
+            t = "" if at is None else f" (t = {at:g} min)"
             lines.append(f"- {claim}{t}: {text}.")
     return lines
 
@@ -495,11 +496,11 @@ def _why_stage1(t2: list[dict], b: dict[str, float]) -> str:
             continue
         means = [r["mean_pct"] for r in rows.values()]
         stds = {k: r["std_pct"] for k, r in rows.items()}
-        widest = max(stds, key=stds.get)
+        widest = max(stds, key=stds.__getitem__)
         parts.append(
             f"{VARIANT_TITLE.get(variant, variant)}: the policies' means lie within "
             f"{max(means) - min(means):.2f} pp of each other; the across-drone std ranges from "
-            f"{min(stds.values()):.2f} ({LABELS.get(min(stds, key=stds.get))}) to "
+            f"{min(stds.values()):.2f} ({LABELS.get(min(stds, key=stds.__getitem__))}) to "
             f"{stds[widest]:.2f} ({LABELS.get(widest)})."
         )
     same = [
@@ -556,7 +557,7 @@ def _why_stage2(t3: list[dict], p: dict[str, Any], claims: list[dict]) -> str:
         if not rows:
             continue
         means = {k: r["mean_pct"] for k, r in rows.items()}
-        top, low = max(means, key=means.get), min(means, key=means.get)
+        top, low = max(means, key=means.__getitem__), min(means, key=means.__getitem__)
         best_any = max(best_any, means[top])
         parts.append(
             f"{VARIANT_TITLE.get(variant, variant)}: the non-random policies lie within "
@@ -648,7 +649,7 @@ def _coverage_ranking(f6: list[dict], vs: list[dict]) -> str:
     best = frame.loc[frame.groupby("n_mbs")["coverage_units"].idxmax()]
     wins = best["policy"].value_counts()
     text = "Longest mean coverage-time, counted over the |M| grid: " + ", ".join(
-        f"{LABELS.get(k, k)} {v}/{len(best)}" for k, v in wins.items()
+        f"{LABELS.get(str(k), k)} {v}/{len(best)}" for k, v in wins.items()
     )
     for policy in dict.fromkeys(r["policy"] for r in vs):
         rows = [r for r in vs if r["policy"] == policy and r["diff_ci"] is not None]
@@ -781,11 +782,10 @@ def report_text(res: dict[str, Any], figures: list[str]) -> str:
         f"+{p['table3_text']['vs_greedy_worst_pct']:.2f} %).\n"
     )
     for variant in ("table-i", "text"):
-        rows = {
-            q: _row(t3, variant=variant, reading=PRIMARY_READING, policy=q)
-            for q in ("paper", "greedy-best", "greedy-worst", "max-energy")
-        }
-        if any(r is None for r in rows.values()):
+        policies = ("paper", "greedy-best", "greedy-worst", "max-energy")
+        found = {q: _row(t3, variant=variant, reading=PRIMARY_READING, policy=q) for q in policies}
+        rows = {q: r for q, r in found.items() if r is not None}
+        if len(rows) < len(policies):
             continue
         cb = _claim(claims, "t3-greedy-best", variant, PRIMARY_READING)
         cw = _claim(claims, "t3-greedy-worst", variant, PRIMARY_READING)

@@ -7,6 +7,7 @@ standard deviation *across drones* within a run (population, ddof = 0), averaged
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -114,7 +115,7 @@ def _residuals(df: pd.DataFrame, kind: str) -> pd.DataFrame:
     long = df.merge(units, on=["experiment", "variant"])
     sorted_pct = [np.sort(a[int(r)]) for a, r in zip(long[col], long["row"], strict=True)]
     long = long.assign(
-        sorted_pct=sorted_pct,
+        sorted_pct=sorted_pct,  # type: ignore[arg-type]  # one array per row: an object column
         mean_pct=[float(s.mean()) for s in sorted_pct],
         std_pct=[float(s.std()) for s in sorted_pct],
     )
@@ -227,6 +228,7 @@ def stable_after(curve: np.ndarray, band: float = STABLE_BAND) -> float:
 def queue_runs(df: pd.DataFrame) -> pd.DataFrame:
     """Per run: growth ratio, slope over the second half [bit/slot], time to stability."""
     rows = []
+    rec: Any  # a row of the table: its columns' values
     for rec in df.itertuples(index=False):
         c = _window(np.asarray(rec.backlog_mean_bits, dtype=float))
         half = c[c.size // 2 :]
@@ -453,7 +455,7 @@ def reading_claims(s1: pd.DataFrame, s2: pd.DataFrame, cov: pd.DataFrame) -> lis
     return out
 
 
-def _reading_rows(found: list[dict[str, Any]], when: dict[tuple, float]) -> pd.DataFrame:
+def _reading_rows(found: list[dict[str, Any]], when: Mapping[tuple[Any, ...], Any]) -> pd.DataFrame:
     """One row per reading claim: which table, fleet, instant, rival and the paired numbers."""
     rows = []
     for c in found:
@@ -584,14 +586,14 @@ def _sensitivity(t2: pd.DataFrame, t3: pd.DataFrame, found: list[dict]) -> pd.Da
         row = {
             "variant": variant,
             "t2_time_min": float(a["time_min"].iloc[0]),
-            "t2_proposed_mean": float(a.at["proposed", "mean_pct"]),
-            "t2_random_mean": float(a.at["random", "mean_pct"]),
-            "t2_proposed_std": float(a.at["proposed", "std_pct"]),
-            "t2_random_std": float(a.at["random", "std_pct"]),
+            "t2_proposed_mean": float(a["mean_pct"].at["proposed"]),
+            "t2_random_mean": float(a["mean_pct"].at["random"]),
+            "t2_proposed_std": float(a["std_pct"].at["proposed"]),
+            "t2_random_std": float(a["std_pct"].at["random"]),
             "t3_time_min": float(b["time_min"].iloc[0]),
-            "t3_paper_mean": float(b.at["paper", "mean_pct"]),
-            "t3_best_mean": float(b.at["greedy-best", "mean_pct"]),
-            "t3_worst_mean": float(b.at["greedy-worst", "mean_pct"]),
+            "t3_paper_mean": float(b["mean_pct"].at["paper"]),
+            "t3_best_mean": float(b["mean_pct"].at["greedy-best"]),
+            "t3_worst_mean": float(b["mean_pct"].at["greedy-worst"]),
             "q_dpp_growth": q["values"]["dpp_growth"],
             "q_minpa_growth": q["values"]["min-pa_growth"],
             "q_holds": q["holds"],
