@@ -20,7 +20,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.distance import cdist
 
 from uavcharge.bounds.lp import LinearProgram, LpBuilder, LpSolution
@@ -252,7 +252,7 @@ class FlowRelaxation:
             near = cdist(s.charger_pos_m[alive][landed0], s.tower_pos_m).argmin(axis=1)
             tower0[np.flatnonzero(landed0), near] = 1.0
 
-        def first_fixed(first: Array, rows: int, lo: float, hi: float) -> tuple[Array, Array]:
+        def first_fixed(first: ArrayLike, rows: int, lo: float, hi: float) -> tuple[Array, Array]:
             """Bounds of a block whose first row is the state's value, the rest in [lo, hi]."""
             rest = (rows - 1, *np.shape(first))
             head = np.asarray(first, dtype=np.float64)[None]
@@ -323,7 +323,11 @@ class FlowRelaxation:
             [(q, 1.0), (ca, -rate * g["w_a1"]), (cl, -rate * np.maximum(g["w_tt"], 0.0))],
             hi=0.0,
         )
-        spend1 = [(ca, g["f_a1"]), (cl, g["f_tt"]), (ha1, idle_w * uc)]
+        spend1: list[tuple[NDArray[np.int64], Array | float]] = [
+            (ca, g["f_a1"]),
+            (cl, g["f_tt"]),
+            (ha1, idle_w * uc),
+        ]
         w["E1"] = b.rows(nc, [(e[:-1], 1.0), *((x, -f) for x, f in spend1)], lo=res)
         w["B"] = b.rows(nc, [(bb, 1.0), (e[:-1], -1.0), *spend1, (q, -1.0)], hi=0.0)
         # -- charging drones, stage 2 (engine _stage2; _idle in phase 1)
@@ -352,7 +356,12 @@ class FlowRelaxation:
         )
         w["AFFL"] = b.rows(nc, [(rl, 1.0), (sl, -eta2 * np.maximum(spare_l, 0.0))], hi=0.0)
         # the drone's battery over stage 2: moves, hover, idle, what it sends (1 / eta2 each)
-        spend2 = [(sl, g["cost_l2_min"]), (ha2, idle_w * um), (ra, 1.0 / eta2), (rl, 1.0 / eta2)]
+        spend2: list[tuple[NDArray[np.int64], Array | float]] = [
+            (sl, g["cost_l2_min"]),
+            (ha2, idle_w * um),
+            (ra, 1.0 / eta2),
+            (rl, 1.0 / eta2),
+        ]
         later_spend = [(x[1:], f) for x, f in spend2]
         if kappa > 0:  # flying is cheaper than hovering: the hover cost grows with the window
             wa = v["W"] = b.var((n - 1, c), 0.0, um)

@@ -159,7 +159,7 @@ class LinearProgram:
 
     @property
     def shape(self) -> tuple[int, int]:
-        return self.a.shape  # type: ignore[return-value]
+        return self.a.shape
 
     def set_row_bounds(self, rows: IntArray, lo: ArrayLike, hi: ArrayLike) -> None:
         rows = np.asarray(rows, dtype=np.int64)
@@ -167,7 +167,8 @@ class LinearProgram:
         hi_a = np.broadcast_to(np.asarray(hi, dtype=np.float64), rows.shape).ravel()
         rows = rows.ravel()
         self.row_lo[rows], self.row_hi[rows] = lo_a, hi_a
-        self._h.changeRowsBounds(rows.size, rows.astype(np.int32), lo_a, hi_a)
+        # highspy has changeRowsBounds; its stubs list only the column version
+        self._h.changeRowsBounds(rows.size, rows.astype(np.int32), lo_a, hi_a)  # type: ignore[attr-defined]
 
     def set_coefficients(self, rows: IntArray, cols: IntArray, values: ArrayLike) -> None:
         """Change entries that exist in A (kept at build even when zero)."""

@@ -80,7 +80,7 @@ def paired_table(
         .rename_axis(columns=hue)
         .stack(future_stack=True)
         .dropna()
-        .rename("diff")
+        .rename("diff")  # type: ignore[call-overload]  # stack of one level: a Series
         .reset_index()
     )
     if diffs.empty:

@@ -24,7 +24,7 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Final, Literal
 
 import pandas as pd
 import pyarrow as pa
@@ -52,7 +52,8 @@ __all__ = [
 # Columns every run file has besides the parameters and metrics. A summary key of the same
 # name is dropped: the engine's ``seed`` is the task's, and ``elapsed_s`` is timed by the task.
 RESERVED_COLUMNS = ("task_id", "seed", "status", "elapsed_s")
-MANIFEST_FORMAT = 2  # 2 added the growth history; a format-1 folder is read as one never grown
+# 2 added the growth history; a format-1 folder is read as one never grown
+MANIFEST_FORMAT: Final = 2
 ROW_DIGEST_KEY = b"uavcharge.row_sha256"  # Parquet key-value metadata of a run file
 MAX_RUN_FILE_BYTES = 16 * 2**20  # a run file is one row: anything larger is not one
 SHOWN = 3  # names listed in a message before "and N more"
@@ -442,7 +443,7 @@ def _differences(old: Manifest, new: Manifest) -> list[str]:
     out = []
     if old.base_scenario != new.base_scenario:
         was, now = (pd.json_normalize(m.base_scenario).iloc[0].to_dict() for m in (old, new))
-        keys = sorted(k for k in was.keys() | now.keys() if was.get(k) != now.get(k))
+        keys = sorted(str(k) for k in was.keys() | now.keys() if was.get(k) != now.get(k))
         shown = [f"{k} is {was.get(k)!r} in the folder, {now.get(k)!r} here" for k in keys]
         out.append(f"base scenario: {_some(shown)}")
     if old.metrics != new.metrics:

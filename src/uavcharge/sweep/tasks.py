@@ -115,7 +115,9 @@ def run_task(task: Task, simulate_fn: SimulateFn | None = None) -> RunResult:
 
         load_plugins(task.plugins)  # on a worker, its first task imports them
         if simulate_fn is None:
-            from uavcharge.engine import simulate as simulate_fn
+            from uavcharge.engine import simulate
+
+            simulate_fn = simulate
         summary = dict(simulate_fn(task.scenario, task.seed).summary)
     except Exception as exc:
         return RunResult(
