@@ -27,7 +27,7 @@ from scipy.spatial.distance import cdist
 from uavcharge.contract import PolicyContext, PolicyError, PowerContext, constraint_of
 from uavcharge.layout import initial_layout
 from uavcharge.ledger import Ledger
-from uavcharge.matching import MatchResult, Stage1Instance, Stage2Instance
+from uavcharge.matching import MatchResult, SolveStatus, Stage1Instance, Stage2Instance
 from uavcharge.matching.guard import Solution, finish
 from uavcharge.matching.verify import Stage1Arrays, Stage2Arrays, verify_stage1, verify_stage2
 from uavcharge.physics import (
@@ -170,11 +170,17 @@ class Problem:
 
     @property
     def rows(self) -> IntArray:
-        return self.context.rows  # type: ignore[return-value]
+        rows = self.context.rows
+        if rows is None:  # the engine's contexts always name them
+            raise SimulationError("a problem's context has no rows")
+        return rows
 
     @property
     def cols(self) -> IntArray:
-        return self.context.cols  # type: ignore[return-value]
+        cols = self.context.cols
+        if cols is None:
+            raise SimulationError("a problem's context has no columns")
+        return cols
 
     def decision(self, answer: MatchResult | ArrayLike) -> Decision:
         """The :class:`Decision` (fleet indices) of an answer on :attr:`instance`."""
@@ -182,7 +188,10 @@ class Problem:
             a, energy = np.asarray(answer.assignment), np.asarray(answer.energy_j, dtype=float)
         else:
             a, energy = np.asarray(answer), None
-        n_chg = self.context.state.charger_alive.size  # type: ignore[union-attr]
+        state = self.context.state
+        if state is None:
+            raise SimulationError("a problem's context has no simulation state")
+        n_chg = state.charger_alive.size
         full = np.full(n_chg, -1, dtype=np.int64)
         sel = (a >= 0).nonzero()[0]
         full[self.cols[sel]] = self.rows[a[sel]]
@@ -716,7 +725,7 @@ class Simulation:
         name: str,
         assignment: ArrayLike,
         energy: ArrayLike | None,
-        status: str,
+        status: SolveStatus,
         started: float,
     ) -> MatchResult:
         """A complete, verified :class:`MatchResult`, or :class:`PolicyError`."""
@@ -737,7 +746,7 @@ class Simulation:
         a = a.astype(np.int64)
         if energy is None:
             # The stage's own rule completes a bare assignment, once it is known to be legal.
-            probe = MatchResult(status, a, np.zeros(n_cols), 0.0, name)  # type: ignore[arg-type]
+            probe = MatchResult(status, a, np.zeros(n_cols), 0.0, name)
             problems = [
                 p for p in verify(probe) if prob.kind == "stage2" or not p.startswith("eq. (4)")
             ]
@@ -746,7 +755,7 @@ class Simulation:
             result = finish(inst, name, Solution(a, "heuristic"), started, arrays)
         else:
             e = np.asarray(energy, dtype=float)
-            result = MatchResult(status, a, e, float("nan"), name)  # type: ignore[arg-type]
+            result = MatchResult(status, a, e, float("nan"), name)
             result = replace(result, solve_time_s=time.perf_counter() - started)
         problems = verify(result)
         if problems:

@@ -56,7 +56,7 @@ SPEC_FLIGHT_TIME_S = 30 * 60.0  # Table I: flight time (max)
 MAX_SLOTS = 10_000_000  # power-control slots in the horizon
 MAX_MEMORY_BYTES = 16 * 2**30
 MAX_SEED = 2**63 - 1  # seeds are stored as int64
-KINDS = ("mbs", "charger")  # the two drone kinds
+KINDS: tuple[Literal["mbs", "charger"], ...] = ("mbs", "charger")  # the two drone kinds
 
 
 def _real(default: float, lo: float, hi: float, *, above: bool = False) -> Any:
@@ -183,6 +183,7 @@ _AirframeFields = _unset_copy(
 )
 
 
+# _AirframeFields and PropulsionOverride are made by create_model, which mypy cannot follow
 class AirframeOverride(_AirframeFields):  # type: ignore[misc, valid-type]
     """``[mbs_drone]`` / ``[charger_drone]``: one kind's battery, speed, receiver, drop level
     and propulsion where they differ from ``[drone]`` and ``[propulsion]``; an unset field is
@@ -456,7 +457,7 @@ class Scenario(_Section):
                         f"{geo.altitude_m:g}], the ground to map.altitude_m)"
                     )
         for kind in KINDS:
-            drop = self.airframe(kind).drop_soc  # type: ignore[arg-type]
+            drop = self.airframe(kind).drop_soc
             for i, soc in enumerate(getattr(lay, f"{kind}_soc")):
                 if soc <= drop:
                     raise ValueError(

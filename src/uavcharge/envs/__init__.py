@@ -14,6 +14,8 @@ engine's. ``import uavcharge`` never imports this package (nor gymnasium). See d
 
 from __future__ import annotations
 
+from typing import Any
+
 from gymnasium.envs.registration import register, registry
 
 from uavcharge.envs.dispatch import ChargingDispatchEnv, DispatchCore
@@ -51,6 +53,6 @@ for _id, _entry in (
         register(id=_id, entry_point=_entry)
 
 
-def parallel_env(**kwargs: object) -> ChargingDispatchParallelEnv:
+def parallel_env(**kwargs: Any) -> ChargingDispatchParallelEnv:
     """PettingZoo's constructor convention: ``parallel_env(scenario=..., ...)``."""
-    return ChargingDispatchParallelEnv(**kwargs)  # type: ignore[arg-type]
+    return ChargingDispatchParallelEnv(**kwargs)
