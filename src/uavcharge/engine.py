@@ -18,7 +18,7 @@ import copy
 import time
 from collections.abc import Generator
 from dataclasses import dataclass, replace
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -471,7 +471,7 @@ class Simulation:
         )
         full = n == self.scenario.n_units
 
-        def cut(a: NDArray, rows: int) -> NDArray:
+        def cut(a: NDArray[Any], rows: int) -> NDArray[Any]:
             return a if full else a[:rows]
 
         return Result(
@@ -702,7 +702,7 @@ class Simulation:
             raise self._fail(who, "alive: a dropped charger sends energy")
         return local, e[prob.cols]
 
-    def _from_pairs(self, pairs: NDArray, n_c: int, kind: Stage, who: str) -> IntArray:
+    def _from_pairs(self, pairs: NDArray[Any], n_c: int, kind: Stage, who: str) -> IntArray:
         if pairs.size and not np.issubdtype(pairs.dtype, np.integer):
             raise self._fail(who, f"shape: pairs of dtype {pairs.dtype} must be integers")
         chg = pairs[:, 0]

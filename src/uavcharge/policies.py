@@ -24,7 +24,7 @@ from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from importlib.metadata import entry_points
 from pathlib import Path
-from typing import Literal, TypeVar, get_args
+from typing import Any, Literal, TypeVar, get_args
 
 from uavcharge.contract import AnyPolicy
 from uavcharge.matching import STAGE1, STAGE2
@@ -51,7 +51,7 @@ ENTRY_POINT_GROUP = "uavcharge.policies"
 NAME = re.compile(r"^[a-z0-9][a-z0-9-]*$")
 REF = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")  # "package.module:attr"
 
-F = TypeVar("F", bound=Callable)
+F = TypeVar("F", bound=Callable[..., Any])
 
 
 class UnknownPolicyError(ScenarioError):

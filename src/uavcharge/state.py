@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -50,7 +50,7 @@ class State:
         return self.mbs_energy_j / self.mbs_capacity_j
 
 
-def frozen_copy(a: NDArray) -> NDArray:
+def frozen_copy(a: NDArray[Any]) -> NDArray[Any]:
     """A read-only copy of ``a``."""
     out = np.array(a, copy=True)
     out.setflags(write=False)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 from rich.console import Console
@@ -48,7 +48,7 @@ def bound(
     state = Simulation(sc, seed).state
     cov = coverage_bound(sc, seed, state=state)
     steady = steady_state_bound(sc, seed, state=state)
-    record: dict = {"coverage": cov.as_dict(), "steady_state": steady.as_dict()}
+    record: dict[str, Any] = {"coverage": cov.as_dict(), "steady_state": steady.as_dict()}
     if simulate_policy:
         reached = simulate(sc, seed).coverage_time_s
         p = sc.policy

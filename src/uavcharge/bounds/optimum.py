@@ -15,6 +15,7 @@ import itertools
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -86,7 +87,7 @@ def exhaustive_optimum(
     phys = Physics.of(sc)
     horizon = sc.n_units * sc.unit_time_s
     slope = phys.mbs_draw_w - phys.max_intake_w
-    best: list = [-math.inf, ()]
+    best: list[Any] = [-math.inf, ()]
     nodes = 0
 
     def ceiling(sim: Simulation) -> float:

@@ -15,7 +15,7 @@ stage-2 instance), never computed by physics of its own. The scales:
 from __future__ import annotations
 
 import math
-from typing import cast
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -102,7 +102,7 @@ class Scales:
         self.eta2 = sc.airframe("charger").charge_efficiency * sc.airframe("mbs").charge_efficiency
         self.horizon_s = sc.n_units * sc.unit_time_s
 
-    def backlog(self, q_bits: NDArray) -> F32:
+    def backlog(self, q_bits: NDArray[Any]) -> F32:
         q = np.asarray(q_bits, dtype=np.float64)
         return (q / (q + self.backlog_ref_bits)).astype(np.float32)
 
@@ -149,7 +149,12 @@ class Scales:
         )  # fmt: skip
 
     def power(
-        self, q_bits: NDArray, soc: NDArray, alive: NDArray, phase: int, time_s: float
+        self,
+        q_bits: NDArray[Any],
+        soc: NDArray[Any],
+        alive: NDArray[Any],
+        phase: int,
+        time_s: float,
     ) -> dict[str, F32]:
         """The power observation at the start of a slot."""
         return {

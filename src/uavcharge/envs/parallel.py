@@ -60,10 +60,10 @@ class ChargingDispatchParallelEnv(ParallelEnv):
         self.state_space = gym.spaces.flatten_space(self._global_space)
         self._rng = np.random.default_rng()
 
-    def observation_space(self, agent: str) -> gym.spaces.Space:
+    def observation_space(self, agent: str) -> gym.spaces.Space[Any]:
         return self.observation_spaces[agent]
 
-    def action_space(self, agent: str) -> gym.spaces.Space:
+    def action_space(self, agent: str) -> gym.spaces.Space[Any]:
         return self.action_spaces[agent]
 
     def reset(
@@ -79,7 +79,9 @@ class ChargingDispatchParallelEnv(ParallelEnv):
         info = {"seed": sim_seed, "unit": 0}
         return self._agent_obs(self.agents), {a: dict(info) for a in self.agents}
 
-    def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+    def step(
+        self, actions: dict[str, Any]
+    ) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any], dict[str, Any], dict[str, Any]]:
         """Every live agent's choice (a missing one is none) as one stage-2 matching."""
         n_m = self.core.n_mbs
         joint = np.full(self.core.n_chargers, n_m, dtype=np.int64)
@@ -106,7 +108,7 @@ class ChargingDispatchParallelEnv(ParallelEnv):
         # flatten is typed for every kind of space; of a Dict of Boxes it is one float32 array
         return cast(NDArray[np.float32], gym.spaces.flatten(self._global_space, self._obs))
 
-    def _agent_obs(self, agents: list[str]) -> dict[str, dict[str, NDArray]]:
+    def _agent_obs(self, agents: list[str]) -> dict[str, dict[str, NDArray[Any]]]:
         rows = Scales.agents(self._obs)
         masks = self.core.masks().astype(np.int8)
         return {

@@ -182,7 +182,7 @@ def _random_b_matching(eligible: BoolArray, plates: IntArray, rng: np.random.Gen
 
 
 def _policy(
-    name: str, match: Callable, fallback: Callable, doc: str | None = None
+    name: str, match: Callable[..., Any], fallback: Callable[..., Any], doc: str | None = None
 ) -> Callable[..., MatchResult]:
     """A registry policy ``fn(inst, ctx)``; its answer is ``match(inst, ctx.rng, arrays)``,
     ``fallback(inst, arrays=arrays)`` if that fails."""

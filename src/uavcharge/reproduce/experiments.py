@@ -120,7 +120,7 @@ class Task:
     extract: str
 
     @property
-    def run_key(self) -> tuple:
+    def run_key(self) -> tuple[Any, ...]:
         """Identity of the simulation itself: equal keys give equal records (deterministic)."""
         return (self.preset, self.overrides, self.seed, self.extract)
 

@@ -241,21 +241,23 @@ def write_results(results: dict[str, Any], out_dir: Path) -> Path:
 
 
 # --------------------------------------------------------------------------- the text
-def _row(rows: list[dict], **where: Any) -> dict[str, Any] | None:
+def _row(rows: list[dict[str, Any]], **where: Any) -> dict[str, Any] | None:
     for r in rows:
         if all(r.get(k) == v for k, v in where.items()):
             return r
     return None
 
 
-def _claim(claims: list[dict], cid: str, variant: str, reading: str) -> dict | None:
+def _claim(
+    claims: list[dict[str, Any]], cid: str, variant: str, reading: str
+) -> dict[str, Any] | None:
     for c in claims:
         if (c["id"], c["variant"], c["reading"]) == (cid, variant, reading):
             return c
     return None
 
 
-def _verdict(c: dict | None) -> str:
+def _verdict(c: dict[str, Any] | None) -> str:
     if c is None:
         return "not run"
     v = c["values"]
@@ -265,7 +267,7 @@ def _verdict(c: dict | None) -> str:
     return f"holds{'' if c['significant'] else ', not significant at 95 %'} ({agree})"
 
 
-def _diff(c: dict | None, unit: str = "pp") -> str:
+def _diff(c: dict[str, Any] | None, unit: str = "pp") -> str:
     if c is None or "diff" not in c["values"]:
         return ""
     v = c["values"]
@@ -273,7 +275,7 @@ def _diff(c: dict | None, unit: str = "pp") -> str:
     return f"difference {v['diff']:+.2f} {unit} (±{ci})"
 
 
-def _claims_table(claims: list[dict]) -> str:
+def _claims_table(claims: list[dict[str, Any]]) -> str:
     lines = ["| claim | fleet | reading | numbers | verdict |", "|---|---|---|---|---|"]
     for c in claims:
         nums = ", ".join(
@@ -328,7 +330,7 @@ def _vs(v: dict[str, Any], unit: str) -> str:
     return ", ".join(parts)
 
 
-def reading_summary(verdicts: list[dict], table: str, variant: str, reading: str) -> str:
+def reading_summary(verdicts: list[dict[str, Any]], table: str, variant: str, reading: str) -> str:
     """'holds under readings X and fails under Y (paired differences ± 95 % CI)', or ''."""
     key = (table, variant, reading)
     rows = [v for v in verdicts if (v["table"], v["variant"], v["reading"]) == key]
@@ -345,7 +347,7 @@ def reading_summary(verdicts: list[dict], table: str, variant: str, reading: str
     return f"{text}. Ours − greedy, paired by seed: {detail}"
 
 
-def _reading_lines(verdicts: list[dict]) -> list[str]:
+def _reading_lines(verdicts: list[dict[str, Any]]) -> list[str]:
     """One bullet per summary claim: the readings under which it holds and fails."""
     lines = []
     for table, variant, reading, claim in READING_CLAIMS:
@@ -358,7 +360,7 @@ def _reading_lines(verdicts: list[dict]) -> list[str]:
     return lines
 
 
-def _reading_verdict_lines(verdicts: list[dict]) -> list[str]:
+def _reading_verdict_lines(verdicts: list[dict[str, Any]]) -> list[str]:
     """One line per reading: its verdict on every claim it enters."""
     lines = []
     for pick in sorted({v["pick"] for v in verdicts}, key=list(PICK_TEXT).index):
@@ -375,7 +377,7 @@ def _reading_verdict_lines(verdicts: list[dict]) -> list[str]:
     return lines
 
 
-def _stage1_spread(rows: list[dict]) -> float | None:
+def _stage1_spread(rows: list[dict[str, Any]]) -> float | None:
     """Largest difference in Table II's greedy mean between readings of one order."""
     spread = None
     for key in {(r["variant"], r["reading"], r["order"]) for r in rows if r["table"] == "II"}:
@@ -455,7 +457,7 @@ def _readings_section(res: dict[str, Any]) -> str:
     return "\n".join(out) + "\n"
 
 
-def _sens_verdicts(rows: list[dict]) -> str:
+def _sens_verdicts(rows: list[dict[str, Any]]) -> str:
     cols = [
         ("II mean", "t2_mean"),
         ("II std", "t2_std"),
@@ -472,17 +474,19 @@ def _sens_verdicts(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def _count(rows: list[dict], key: str) -> str:
+def _count(rows: list[dict[str, Any]], key: str) -> str:
     n = sum(bool(r[key]) for r in rows)
     return f"{n}/{len(rows)}"
 
 
-def _at(rows: list[dict], variant: str, reading: str = PRIMARY_READING) -> dict[str, dict]:
+def _at(
+    rows: list[dict[str, Any]], variant: str, reading: str = PRIMARY_READING
+) -> dict[str, dict[str, Any]]:
     """policy -> row of a Table II/III at one fleet and reading."""
     return {r["policy"]: r for r in rows if r["variant"] == variant and r["reading"] == reading}
 
 
-def _why_stage1(t2: list[dict], b: dict[str, float]) -> str:
+def _why_stage1(t2: list[dict[str, Any]], b: dict[str, float]) -> str:
     """Why Table II looks as it does, each statement checked on the numbers of the run."""
     parts = [
         "Why: a tower plate delivers at most "
@@ -525,7 +529,7 @@ def _why_stage1(t2: list[dict], b: dict[str, float]) -> str:
     return " ".join(parts) + "\n"
 
 
-def _budget_verdict(b: dict[str, float], t2: list[dict], t3: list[dict]) -> str:
+def _budget_verdict(b: dict[str, float], t2: list[dict[str, Any]], t3: list[dict[str, Any]]) -> str:
     """Whether the parameters let any drone be sustained, and what that does to the readings."""
     if b["mbs_intake_max_w"] >= b["mbs_draw_min_w"]:
         return "An MBS drone can, in principle, be kept charged."
@@ -540,7 +544,7 @@ def _budget_verdict(b: dict[str, float], t2: list[dict], t3: list[dict]) -> str:
     )
 
 
-def _why_stage2(t3: list[dict], p: dict[str, Any], claims: list[dict]) -> str:
+def _why_stage2(t3: list[dict[str, Any]], p: dict[str, Any], claims: list[dict[str, Any]]) -> str:
     """Why Table III looks as it does, each statement checked on the numbers of the run."""
     parts = [
         "Why: what an MBS drone receives in a round is capped by the 160 W receive cap times "
@@ -584,14 +588,14 @@ def _why_stage2(t3: list[dict], p: dict[str, Any], claims: list[dict]) -> str:
     return " ".join(parts) + "\n"
 
 
-def _censored(f6: list[dict]) -> str:
+def _censored(f6: list[dict[str, Any]]) -> str:
     worst = max((r["censored_fraction"] for r in f6), default=0.0)
     if worst == 0:
         return "no run reached the horizon"
     return f"at most {100 * worst:.0f} % of the runs of one point reached the horizon"
 
 
-def _tradeoff_verdict(rows: list[dict]) -> str:
+def _tradeoff_verdict(rows: list[dict[str, Any]]) -> str:
     """Whether power falls and backlog grows monotonically with V in this run."""
     dpp = sorted((r for r in rows if r["policy"] == "dpp"), key=lambda r: r["tradeoff_v"])
     if len(dpp) < 2:
@@ -609,7 +613,7 @@ def _tradeoff_verdict(rows: list[dict]) -> str:
     )
 
 
-def _sens_summary(rows: list[dict]) -> str:
+def _sens_summary(rows: list[dict[str, Any]]) -> str:
     """Which conclusions survive every change, which depend on which parameter."""
     checks = {
         "Table II lower std": "t2_std_holds",
@@ -641,7 +645,7 @@ def _sens_summary(rows: list[dict]) -> str:
     return text + "\n"
 
 
-def _coverage_ranking(f6: list[dict], vs: list[dict]) -> str:
+def _coverage_ranking(f6: list[dict[str, Any]], vs: list[dict[str, Any]]) -> str:
     """Which stage-2 policy keeps the network up longest, |M| by |M| (Fig. 6 runs)."""
     if not f6:
         return ""

@@ -67,7 +67,7 @@ def run_tasks(
     process loads ``plugins`` (modules or files registering policies) before its first run.
     """
     workers = default_workers() if workers is None else workers
-    unique: dict[tuple, Task] = {}
+    unique: dict[tuple[Any, ...], Task] = {}
     for task in todo:
         unique.setdefault(task.run_key, task)
     bar = Progress(
@@ -81,7 +81,7 @@ def run_tasks(
         console=Console(stderr=True),
         disable=not progress,
     )
-    done: dict[tuple, dict[str, Any]] = {}
+    done: dict[tuple[Any, ...], dict[str, Any]] = {}
     with bar:
         handle = bar.add_task("runs", total=len(unique))
         if workers == 1:
@@ -97,7 +97,9 @@ def run_tasks(
                 initializer=load_plugins,
                 initargs=(plugins,),
             ) as pool:
-                futures: dict[Future, tuple] = {pool.submit(run, t): k for k, t in unique.items()}
+                futures: dict[Future[Any], tuple[Any, ...]] = {
+                    pool.submit(run, t): k for k, t in unique.items()
+                }
                 pending = set(futures)
                 while pending:
                     finished, pending = wait(pending, return_when=FIRST_EXCEPTION, timeout=0.5)

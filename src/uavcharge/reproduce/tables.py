@@ -343,7 +343,9 @@ def mark(holds: bool, significant: bool) -> str:
     return ("✓" if significant else "✓?") if holds else "✗"
 
 
-def _claim(text: str, cid: str, key: tuple, values: dict[str, Any], sign: int) -> dict:
+def _claim(
+    text: str, cid: str, key: tuple[Any, ...], values: dict[str, Any], sign: int
+) -> dict[str, Any]:
     """``sign`` +1: the claim is diff > 0; -1: diff < 0. Significant: the CI excludes 0."""
     d, ci = values["diff"], values["diff_ci"]
     exp, variant, reading = key
@@ -359,7 +361,7 @@ def _claim(text: str, cid: str, key: tuple, values: dict[str, Any], sign: int) -
     }
 
 
-def _stage2_claims(key: tuple, g: pd.DataFrame) -> list[dict[str, Any]]:
+def _stage2_claims(key: tuple[Any, ...], g: pd.DataFrame) -> list[dict[str, Any]]:
     """Table III's claim against every greedy baseline (any reading) run in ``g``."""
     out = []
     for rival in dict.fromkeys(g["policy"]):
@@ -571,7 +573,7 @@ def _pick(table: pd.DataFrame, **where: Any) -> pd.DataFrame:
     return table[mask].set_index("policy")
 
 
-def _sensitivity(t2: pd.DataFrame, t3: pd.DataFrame, found: list[dict]) -> pd.DataFrame:
+def _sensitivity(t2: pd.DataFrame, t3: pd.DataFrame, found: list[dict[str, Any]]) -> pd.DataFrame:
     """One row per variant: the key comparisons' numbers and whether each conclusion holds."""
     rows = []
     verdict = {

@@ -20,7 +20,7 @@ from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from uavcharge.sweep.progress import SweepProgress
 from uavcharge.sweep.spec import SweepError, SweepSpec
@@ -208,7 +208,7 @@ def _run_on_dask(
         client.cancel([f for f in futures if not f.done()])
 
 
-def _outcome(future: Future, task: Task) -> RunResult:
+def _outcome(future: Future[Any], task: Task) -> RunResult:
     if future.status == "finished":
         return future.result()
     # The task itself never raises (run_task catches); this is Dask giving up on it, e.g.

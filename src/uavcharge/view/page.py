@@ -545,7 +545,7 @@ def _layout(
         "ticks": "outside",
     }
 
-    def rows_axis(rows: NDArray[np.int64], word: str, domain: list[float]) -> dict:
+    def rows_axis(rows: NDArray[np.int64], word: str, domain: list[float]) -> dict[str, Any]:
         every = max(1, math.ceil(rows.size / 25))
         at = np.arange(0, rows.size, every)
         return {
@@ -812,7 +812,7 @@ def _notes(track: RunTrack, meta: dict[str, Any]) -> list[str]:
 _DTYPES = {np.dtype(np.float32): "f4", np.dtype(np.float64): "f8", np.dtype(np.int32): "i4"}
 
 
-def _typed(a: NDArray) -> dict[str, str] | list:
+def _typed(a: NDArray[Any]) -> dict[str, str] | list[Any]:
     """A plotly.js typed array (base64): 4-byte floats for coordinates and values; one
     null when empty."""
     a = np.asarray(a)
@@ -828,7 +828,7 @@ def _typed(a: NDArray) -> dict[str, str] | list:
     return spec
 
 
-def _segments(a: NDArray, b: NDArray) -> NDArray:
+def _segments(a: NDArray[Any], b: NDArray[Any]) -> NDArray[Any]:
     """Coordinates of separate segments a -> b, gaps between them."""
     return np.column_stack([a, b, np.full_like(a, np.nan)]).ravel()
 

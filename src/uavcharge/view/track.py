@@ -120,7 +120,7 @@ class RunTrack:
         mbs = _table(run.timeseries, "mbs", n_u + 1, n_m, d / "timeseries.parquet")
         events = run.events_frame()
 
-        def col(t: pd.DataFrame, name: str, n: int) -> NDArray:
+        def col(t: pd.DataFrame, name: str, n: int) -> NDArray[Any]:
             return column_values(t[name]).astype(float, copy=False).reshape(-1, n)
 
         def index(t: pd.DataFrame, name: str, n: int) -> IntArray:
