@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import uavcharge
 
@@ -37,3 +38,8 @@ def test_every_exported_name_resolves() -> None:
         assert getattr(uavcharge, name) is not None, name
     assert set(uavcharge.__all__) <= set(dir(uavcharge))
     assert uavcharge.simulate.__module__ == "uavcharge.engine"
+
+
+def test_the_package_carries_the_typed_marker() -> None:
+    # PEP 561: a type checker reads an installed package's hints only beside py.typed
+    assert (Path(uavcharge.__file__).parent / "py.typed").is_file()

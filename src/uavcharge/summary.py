@@ -115,9 +115,14 @@ class RunSummary(Mapping[str, SummaryValue]):
 
     @classmethod
     def from_json(cls, text: str | bytes) -> RunSummary:
-        """Read a summary written by :meth:`to_dict` and ``json.dumps``; raise
-        :class:`SummaryError` naming the first key that is missing, unknown or of the wrong
-        type (or saying the text is not one JSON object)."""
+        """Read a summary as ``summary.json`` holds it (:meth:`to_dict` through ``json.dumps``).
+
+        Raises
+        ------
+        SummaryError
+            One line naming the first key that is missing, unknown or of the wrong type (or
+            saying that the text is not one JSON object).
+        """
         from pydantic import ValidationError
 
         try:
