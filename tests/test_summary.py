@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import pickle
 import typing
 from pathlib import Path
 
@@ -53,7 +54,8 @@ def test_round_trip_dict_record_dict_is_exact(summaries) -> None:
         assert list(d) == KEYS
         again = RunSummary(**d).to_dict()
         read = RunSummary.from_json(json.dumps(d, indent=2, allow_nan=False)).to_dict()
-        for other in (again, read):
+        shipped = pickle.loads(pickle.dumps(s)).to_dict()  # to and from a worker process
+        for other in (again, read, shipped):
             assert other == d
             assert [type(v) for v in other.values()] == [type(v) for v in d.values()]
             assert json.dumps(other) == json.dumps(d)
