@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pandas as pd
+import pyarrow.parquet as pq
 
 
 def assert_same_results(a: pd.DataFrame, b: pd.DataFrame) -> None:
@@ -18,6 +19,15 @@ def assert_same_results(a: pd.DataFrame, b: pd.DataFrame) -> None:
 def run_files(out_dir: Path) -> dict[str, int]:
     """Run file name -> modification time (ns): shows that a resume rewrote none."""
     return {p.name: p.stat().st_mtime_ns for p in (out_dir / "runs").iterdir()}
+
+
+def run_ids(out_dir: Path) -> list[str]:
+    """The task ids of the rows of every run file (a chunk's file holds several)."""
+    runs = out_dir / "runs"
+    files = sorted(runs.glob("*.parquet")) if runs.is_dir() else []
+    return [
+        tid for p in files for tid in pq.read_table(p, columns=["task_id"])["task_id"].to_pylist()
+    ]
 
 
 def temporary_files(out_dir: Path) -> list[Path]:

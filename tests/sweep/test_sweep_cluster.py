@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 import pytest
-from sweep_helpers import assert_same_results, temporary_files
+from sweep_helpers import assert_same_results, run_ids, temporary_files
 from typer.testing import CliRunner
 
 from uavcharge.sweep import SweepError, collect
@@ -34,7 +34,7 @@ def test_worker_killed_mid_sweep_every_run_completes_once(
             )
             deadline = time.monotonic() + 60
             while time.monotonic() < deadline:
-                n = len(list((out / "runs").glob("*.parquet"))) if (out / "runs").exists() else 0
+                n = len(run_ids(out))
                 running = watcher.processing().get(address, ())
                 if n >= 2 and running:
                     victim.kill()  # SIGKILL: no goodbye to the scheduler, its task is lost
@@ -50,17 +50,19 @@ def test_worker_killed_mid_sweep_every_run_completes_once(
     killer = threading.Thread(target=kill_while_it_runs_a_task, daemon=True)
     killer.start()
     args = ["sweep", str(path), "--out", str(out), "--scheduler", dask_cluster.address]
+    args += ["--chunk", "2"]  # 6 chunks: the kill lands on one in flight
     result = CliRunner().invoke(cli_app, args)
     killer.join(10)
     assert result.exit_code == 0, result.output
     assert killed, "the worker was not killed"
-    assert killed["done"] < long_sweep.total and killed["running"] >= 1  # it died holding a task
+    assert killed["done"] < long_sweep.total and killed["running"] >= 1  # it died holding a chunk
     assert victim.wait(10) is not None
     with Client(dask_cluster.address, timeout="20s") as client:
         assert len(client.nthreads()) == 1  # the sweep finished on the surviving worker
 
     frame = collect(out)
     assert len(frame) == long_sweep.total and frame["task_id"].is_unique
-    assert sorted(p.stem for p in (out / "runs").iterdir()) == sorted(frame["task_id"])
+    assert sorted(run_ids(out)) == sorted(frame["task_id"])  # each run in one file, once
+    assert len(list((out / "runs").iterdir())) == long_sweep.total // 2
     assert list((out / "failed").iterdir()) == [] and temporary_files(out) == []
     assert_same_results(frame, long_sweep.serial)

@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
-from sweep_helpers import assert_same_results, run_files, temporary_files
+from sweep_helpers import assert_same_results, run_files, run_ids, temporary_files
 from typer.testing import CliRunner
 
 import uavcharge.engine
@@ -87,7 +87,7 @@ def test_sigint_to_a_local_cluster_sweep_then_resume(
     )
     try:
         deadline = time.monotonic() + 60
-        while len(_runs(out)) < 2 and proc.poll() is None and time.monotonic() < deadline:
+        while len(run_ids(out)) < 2 and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.02)
         assert proc.poll() is None, f"the sweep ended before the interrupt: {proc.stderr.read()}"
         os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
@@ -98,15 +98,11 @@ def test_sigint_to_a_local_cluster_sweep_then_resume(
             proc.wait()
     assert proc.returncode == 130, stderr
     assert "again to resume" in stderr and "Traceback" not in stderr
-    kept = run_files(out)
-    assert 2 <= len(kept) < long_sweep.total and temporary_files(out) == []
+    kept, n_kept = run_files(out), len(run_ids(out))
+    assert 2 <= n_kept < long_sweep.total and temporary_files(out) == []
 
     rerun = subprocess.run(command, env=subprocess_env, capture_output=True, text=True, timeout=120)
     assert rerun.returncode == 0, rerun.stderr
-    assert f"{len(kept)} already done" in rerun.stderr
+    assert f"{n_kept} already done" in rerun.stderr
     assert {k: v for k, v in run_files(out).items() if k in kept} == kept
     assert_same_results(collect(out), long_sweep.serial)
-
-
-def _runs(out: Path) -> list[Path]:
-    return list((out / "runs").glob("*.parquet")) if (out / "runs").exists() else []

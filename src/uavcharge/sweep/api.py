@@ -38,11 +38,13 @@ def sweep(
     scheduler: str | None = None,
     simulate_fn: SimulateFn | None = None,
     progress: bool = True,
+    chunk: int | None = None,
 ) -> pd.DataFrame:
     """Run a sweep (a spec or a sweep file) and return :func:`collect` of its folder.
 
     ``out_dir=None`` runs in a temporary folder, deleted afterwards (no resume then).
-    ``client``/``scheduler``/``workers`` choose where, as in :func:`run_sweep`.
+    ``client``/``scheduler``/``workers`` choose where, and ``chunk`` how many runs go in one
+    task, as in :func:`run_sweep`.
     Raises :class:`FailedRunsError` when any run raised.
     """
     if not isinstance(spec, SweepSpec):
@@ -57,6 +59,7 @@ def sweep(
                 scheduler=scheduler,
                 simulate_fn=simulate_fn,
                 progress=progress,
+                chunk=chunk,
             )
     report = run_sweep(
         spec,
@@ -66,6 +69,7 @@ def sweep(
         workers=workers,
         simulate_fn=simulate_fn,
         progress=progress,
+        chunk=chunk,
     )
     results = collect(report.out_dir)
     if report.failed:

@@ -65,6 +65,13 @@ def sweep(
     connect_timeout: Annotated[
         float, typer.Option(help="Seconds to wait for --scheduler to answer.")
     ] = 10.0,
+    chunk: Annotated[
+        int | None,
+        typer.Option(
+            help="Runs per Dask task and per run file [default: the sweep file's chunk, else "
+            "about 0.5 s of work on Dask, 1 serially]."
+        ),
+    ] = None,
 ) -> None:
     """Run every (parameters, seed) of SWEEP_FILE not yet done in --out."""
     from uavcharge.sweep.runner import SweepInterrupted, run_sweep
@@ -87,6 +94,7 @@ def sweep(
                 workers=workers,
                 progress=progress,
                 plugins=plugin or (),
+                chunk=chunk,
             )
     except ScenarioError as exc:
         _fail(str(exc))

@@ -36,12 +36,13 @@ def collect(out_dir: str | Path) -> pd.DataFrame:
         )
     if not check.tables:
         return pd.DataFrame(columns=["task_id", "seed", *params, "status", "elapsed_s"])
-    order = [t.id for t in manifest.tasks if t.id in check.tables]
     table = pa.concat_tables(
-        [check.tables[tid].replace_schema_metadata(None) for tid in order],
+        [t.replace_schema_metadata(None) for t in check.tables.values()],
         promote_options="permissive",  # column types widened where runs differ
     )
-    frame = table.to_pandas()
+    row_of = {tid: i for i, tid in enumerate(table.column("task_id").to_pylist())}
+    order = [row_of[t.id] for t in manifest.tasks if t.id in row_of]
+    frame = table.take(order).to_pandas()
     head, tail = (
         ["task_id", "seed", *params],
         [c for c in RESERVED_COLUMNS if c not in ("task_id", "seed")],

@@ -1,7 +1,8 @@
 """Running a sweep: serially, on a local Dask cluster, or on a running Dask scheduler.
 
+Runs go to Dask in chunks (:mod:`uavcharge.sweep.chunks`), one task and one file each.
 Results are written by the client as futures complete, never by a worker, so a worker that is
-killed leaves no file behind; Dask reruns its task elsewhere (tasks are pure). A run whose
+killed leaves no file behind; Dask reruns its chunk elsewhere (tasks are pure). A run whose
 file exists and reads back as its task's is skipped, so running the same sweep again resumes
 it; one sweep at a time writes into a folder (it holds the folder's lock).
 """
@@ -22,17 +23,26 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from uavcharge.sweep.chunks import chunks_of
 from uavcharge.sweep.progress import SweepProgress
-from uavcharge.sweep.spec import SweepError, SweepSpec
+from uavcharge.sweep.spec import MAX_CHUNK, SweepError, SweepSpec
 from uavcharge.sweep.store import Growth, SweepDir, SweepPlan, SweepWriteError, run_row
-from uavcharge.sweep.tasks import RunResult, SimulateFn, Task, expand, run_task
+from uavcharge.sweep.tasks import (
+    RunResult,
+    SimulateFn,
+    Task,
+    chunk_id,
+    expand,
+    run_chunk,
+    run_task,
+)
 
 if TYPE_CHECKING:  # Dask is imported when a sweep runs on it: it is slow to import
     from distributed import Client, Future
 
 __all__ = ["SweepInterrupted", "SweepPreview", "SweepReport", "preview_sweep", "run_sweep"]
 
-RETRIES = 2  # reruns of a task whose worker died; safe because tasks are pure
+RETRIES = 2  # reruns of a chunk whose worker died; safe because tasks are pure
 THREADS_REFRESH_S = 1.0  # how often the bar asks the scheduler how many threads it has
 
 
@@ -100,6 +110,7 @@ def run_sweep(
     simulate_fn: SimulateFn | None = None,
     progress: bool = True,
     plugins: Sequence[str] = (),
+    chunk: int | None = None,
 ) -> SweepReport:
     """Run every task of ``spec`` not yet done in ``out_dir``.
 
@@ -116,6 +127,9 @@ def run_sweep(
         here, to check the policy names, and by every task on its worker before it runs, so
         a worker must be able to import them too: an installed package, a file on a shared
         folder, or a module shipped with ``--preload`` / ``Client.upload_file``.
+    chunk
+        Runs per Dask task and per run file (``--chunk``); default ``spec.chunk``, else
+        chunks of about half a second of estimated work on Dask and one run serially.
 
     Raises
     ------
@@ -130,6 +144,9 @@ def run_sweep(
     """
     if workers is not None and workers < 0:
         raise SweepError(f"workers={workers}: must be 0 (serial) or more")
+    if chunk is not None and not 1 <= chunk <= MAX_CHUNK:
+        raise SweepError(f"chunk={chunk}: must be 1 to {MAX_CHUNK} runs per task")
+    chunk = spec.chunk if chunk is None else chunk
     tasks = expand(spec, _portable(plugins))
     with SweepDir(Path(out_dir)).locked() as store:
         plan = store.plan(spec, spec.base_scenario(), tasks)
@@ -144,24 +161,26 @@ def run_sweep(
         serial = workers == 0 and client is None and scheduler is None
         bar = SweepProgress(len(pending), enabled=progress)
 
-        def record(task: Task, result: RunResult, running: int) -> None:
-            if result.ok:
-                store.write_run(run_row(task, result, spec.metrics))
-                report.done += 1
-            else:
-                store.write_failure(task, result.error or "", result.traceback)
-                report.failed.append(task.id)
+        def record(tasks: Sequence[Task], results: Sequence[RunResult], running: int) -> None:
+            finished = [(t, r) for t, r in zip(tasks, results, strict=True) if r.ok]
+            if finished:  # one file for the chunk's runs
+                store.write_runs([run_row(t, r, spec.metrics) for t, r in finished])
+                report.done += len(finished)
+            for task, result in zip(tasks, results, strict=True):
+                if not result.ok:
+                    store.write_failure(task, result.error or "", result.traceback)
+                    report.failed.append(task.id)
             bar.update(done=report.done, failed=len(report.failed), running=running)
 
         try:
             # The client first: a scheduler that cannot be reached fails before the bar shows.
             with _dask_client(client, scheduler, workers, serial) as dask_client, bar:
                 if dask_client is None:
-                    for task in pending:
-                        bar.update(done=report.done, failed=len(report.failed), running=1)
-                        record(task, run_task(task, simulate_fn), 0)
+                    for part in chunks_of(pending, chunk or 1, 1):
+                        _run_here(part, simulate_fn, record, bar, report)
                 else:
-                    _run_on_dask(dask_client, pending, simulate_fn, record)
+                    parts = chunks_of(pending, chunk, _threads(dask_client))
+                    _run_on_dask(dask_client, parts, simulate_fn, record)
         except KeyboardInterrupt:
             raise SweepInterrupted(report.skipped + report.done, report.total, store.root) from None
         except SweepWriteError as exc:
@@ -178,51 +197,65 @@ def _portable(plugins: Sequence[str]) -> tuple[str, ...]:
     return tuple(str(Path(p).resolve()) if p.endswith(".py") else p for p in plugins)
 
 
-Recorder = Callable[[Task, RunResult, int], None]  # (task, its result, runs still running)
+# (the chunk's tasks, their results, runs still running)
+Recorder = Callable[[Sequence[Task], Sequence[RunResult], int], None]
+
+
+def _run_here(
+    tasks: list[Task],
+    simulate_fn: SimulateFn | None,
+    record: Recorder,
+    bar: SweepProgress,
+    report: SweepReport,
+) -> None:
+    """Run a chunk in this process and record it, also the runs it finished before a Ctrl-C."""
+    results: list[RunResult] = []
+    try:
+        for task in tasks:
+            bar.update(done=report.done, failed=len(report.failed), running=1)
+            results.append(run_task(task, simulate_fn))
+    finally:
+        record(tasks[: len(results)], results, 0)
 
 
 def _run_on_dask(
-    client: Client, tasks: list[Task], simulate_fn: SimulateFn | None, record: Recorder
+    client: Client, chunks: list[list[Task]], simulate_fn: SimulateFn | None, record: Recorder
 ) -> None:
     from dask.base import tokenize
     from distributed import as_completed
 
-    # Keys name the run, so the dashboard groups them and a rerun of one key is the same run.
+    # Keys name the chunk's runs, so a rerun of one key is the same runs.
     prefix = "uavcharge-run" if simulate_fn is None else f"uavcharge-run-{tokenize(simulate_fn)}"
-    by_key = {f"{prefix}-{t.id}": t for t in tasks}
+    by_key = {f"{prefix}-{chunk_id([t.id for t in c])}": c for c in chunks}
     futures = client.map(
-        run_task, tasks, simulate_fn=simulate_fn, key=list(by_key), retries=RETRIES, pure=True
+        run_chunk, chunks, simulate_fn=simulate_fn, key=list(by_key), retries=RETRIES, pure=True
     )
-    in_flight = len(futures)
+    in_flight = sum(len(c) for c in chunks)
+    longest = max(len(c) for c in chunks)
     threads, asked_s = _threads(client), time.monotonic()
     try:
         for future in as_completed(futures):
-            in_flight -= 1
+            tasks = by_key[future.key]
+            in_flight -= len(tasks)
             if time.monotonic() - asked_s > THREADS_REFRESH_S:
                 threads, asked_s = _threads(client), time.monotonic()
-            record(
-                by_key[future.key], _outcome(future, by_key[future.key]), min(in_flight, threads)
-            )
-            future.release()  # the row is on disk; free the result on the cluster
+            record(tasks, _outcome(future, tasks), min(in_flight, threads * longest))
+            future.release()  # the rows are on disk; free the results on the cluster
     finally:
         client.cancel([f for f in futures if not f.done()])
 
 
-def _outcome(future: Future, task: Task) -> RunResult:
+def _outcome(future: Future, tasks: list[Task]) -> list[RunResult]:
     if future.status == "finished":
         return future.result()
-    # The task itself never raises (run_task catches); this is Dask giving up on it, e.g.
+    # The chunk itself never raises (run_task catches); this is Dask giving up on it, e.g.
     # KilledWorker after repeated worker deaths, or a cancellation by someone else.
     if future.status != "error":
-        return RunResult(task.id, None, 0.0, error=f"dask: task {future.status}")
+        return [RunResult(t.id, None, 0.0, error=f"dask: task {future.status}") for t in tasks]
     exc, tb = future.exception(), future.traceback()
-    return RunResult(
-        task.id,
-        None,
-        0.0,
-        error=f"{type(exc).__name__}: {exc}",
-        traceback="".join(traceback.format_exception(exc, value=exc, tb=tb)),
-    )
+    error = f"{type(exc).__name__}: {exc}"
+    text = "".join(traceback.format_exception(exc, value=exc, tb=tb))
+    return [RunResult(t.id, None, 0.0, error=error, traceback=text) for t in tasks]
 
 
 def _threads(client: Client) -> int:

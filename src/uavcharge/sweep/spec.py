@@ -5,6 +5,7 @@ A sweep file is TOML::
     preset = "paper"                 # or: scenario = "base.toml" (relative to the sweep file)
     seeds = {start = 0, count = 20}  # or: seeds = [0, 1, 2]
     metrics = ["coverage_time_s"]    # optional; default: every summary key
+    chunk = 50                       # optional: runs per Dask task and per run file
 
     [grid]                           # Cartesian product
     "fleet.n_mbs" = [10, 25, 50]
@@ -32,8 +33,9 @@ from pydantic import (
 
 from uavcharge.scenario import MAX_SEED, Scenario, ScenarioError, read_toml
 
-__all__ = ["SeedRange", "SweepError", "SweepSpec"]
+__all__ = ["MAX_CHUNK", "SeedRange", "SweepError", "SweepSpec"]
 
+MAX_CHUNK = 10_000  # runs in one chunk at the most (one file of a few MB)
 Seed = Annotated[int, Field(ge=0, le=MAX_SEED, strict=True)]
 
 
@@ -79,6 +81,9 @@ class SweepSpec(BaseModel):
         Discriminator(_seeds_form),
     ] = Field(default_factory=lambda: [0])
     metrics: list[str] | None = None
+    # Runs per Dask task and per run file; None sizes chunks from an estimate (sweep.chunks).
+    # How the runs are sent, not what they are: it is no part of the sweep's identity.
+    chunk: Annotated[int, Field(ge=1, le=MAX_CHUNK, strict=True)] | None = None
 
     @model_validator(mode="after")
     def _consistent(self) -> SweepSpec:

@@ -1,10 +1,11 @@
-"""The output folder of a sweep: one Parquet file per finished run, written atomically.
+"""The output folder of a sweep: one Parquet file per finished chunk of runs, written atomically.
 
 Layout of ``DIR``::
 
     sweep.toml           the spec (a copy that runs again: ``uavcharge sweep DIR/sweep.toml``)
     manifest.json        every task id with its seed and parameters, the base, the growth history
-    runs/<id>.parquet    one row per finished run, with a checksum of the row
+    runs/<name>.parquet  one row per finished run of a chunk, with a checksum of each row;
+                         named by its task id when it holds one run (tasks.chunk_id)
     failed/<id>.json     the error and traceback of a run that raised (no run file then)
     quarantine/          files a resume found damaged or foreign in runs/, moved out of the way
     .lock                held by the one sweep that writes into the folder
@@ -35,7 +36,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from uavcharge.io import atomic_write
 from uavcharge.scenario import Scenario
 from uavcharge.sweep.spec import SweepError, SweepSpec
-from uavcharge.sweep.tasks import RunResult, Task, canonical_json
+from uavcharge.sweep.tasks import RunResult, Task, canonical_json, chunk_id
 
 __all__ = [
     "RESERVED_COLUMNS",
@@ -53,8 +54,8 @@ __all__ = [
 # name is dropped: the engine's ``seed`` is the task's, and ``elapsed_s`` is timed by the task.
 RESERVED_COLUMNS = ("task_id", "seed", "status", "elapsed_s")
 MANIFEST_FORMAT = 2  # 2 added the growth history; a format-1 folder is read as one never grown
-ROW_DIGEST_KEY = b"uavcharge.row_sha256"  # Parquet key-value metadata of a run file
-MAX_RUN_FILE_BYTES = 16 * 2**20  # a run file is one row: anything larger is not one
+ROW_DIGEST_KEY = b"uavcharge.row_sha256"  # Parquet key-value metadata: the rows' digests
+MAX_RUN_FILE_BYTES = 64 * 2**20  # a run file is at most MAX_CHUNK rows: anything larger is not one
 SHOWN = 3  # names listed in a message before "and N more"
 
 
@@ -175,7 +176,7 @@ class SweepPlan:
 class RunCheck:
     """The run files of a folder, read back and checked against its manifest."""
 
-    tables: dict[str, pa.Table]  # task id -> its verified row (only when asked for)
+    tables: dict[str, pa.Table]  # file stem -> its verified rows (only when asked for)
     done: set[str]  # ids of the verified runs
     problems: dict[str, str]  # file name in runs/ -> why it is not a run of this sweep
 
@@ -207,8 +208,8 @@ class SweepDir:
     def lock_path(self) -> Path:
         return self.root / ".lock"
 
-    def run_path(self, tid: str) -> Path:
-        return self.runs / f"{tid}.parquet"
+    def run_path(self, name: str) -> Path:
+        return self.runs / f"{name}.parquet"
 
     def failed_path(self, tid: str) -> Path:
         return self.failed / f"{tid}.json"
@@ -241,30 +242,35 @@ class SweepDir:
     def check_runs(self, manifest: Manifest, *, keep_tables: bool = False) -> RunCheck:
         """Read back every file in runs/ and check it against the manifest.
 
-        A run counts as done only if its file reads, holds one row whose checksum, task id,
-        seed, parameters, status and metrics are those of a task of the manifest.
+        A run counts as done only if its file reads and is named for the runs it holds
+        (:func:`~uavcharge.sweep.tasks.chunk_id`), and every row's checksum, task id, seed,
+        parameters, status and metrics are those of a task of the manifest that no file
+        before it (in name order) holds. A file that fails any check counts for none of its
+        runs.
         """
         tasks = {t.id: t for t in manifest.tasks}
         tables: dict[str, pa.Table] = {}
-        done: set[str] = set()
+        done: dict[str, str] = {}  # task id -> the file that holds it
         problems: dict[str, str] = {}
         for path in sorted(self.runs.iterdir()) if self.runs.is_dir() else ():
             if path.name.startswith("."):
                 continue  # a write under way (or left by a killed client: prepare removes it)
-            tid = path.name.removesuffix(".parquet")
-            task = tasks.get(tid) if path.suffix == ".parquet" else None
-            if task is None:
+            if path.suffix != ".parquet":
                 problems[path.name] = "not a run of this sweep"
                 continue
             try:
-                table = _read_run(path, task, manifest.metrics)
+                table, ids = _read_runs(path, tasks, manifest.metrics)
             except _Damaged as exc:
                 problems[path.name] = str(exc)
                 continue
-            done.add(tid)
+            again = [tid for tid in ids if tid in done]
+            if again:
+                problems[path.name] = f"repeats the run {again[0]} of {done[again[0]]}.parquet"
+                continue
+            done.update(dict.fromkeys(ids, path.stem))
             if keep_tables:
-                tables[tid] = table
-        return RunCheck(tables, done, problems)
+                tables[path.stem] = table
+        return RunCheck(tables, set(done), problems)
 
     def plan(self, spec: SweepSpec, base: Scenario, tasks: list[Task]) -> SweepPlan:
         """Check that the folder is empty, or holds this sweep or one it grows; write nothing."""
@@ -350,13 +356,16 @@ class SweepDir:
                     target = self.quarantine / f"{name}.{n}"
                 os.replace(source, target)
 
-    def write_run(self, row: dict[str, Any]) -> None:
-        table = pa.Table.from_pylist([row])
-        table = table.replace_schema_metadata({ROW_DIGEST_KEY: _row_digest(table)})
-        path = self.run_path(row["task_id"])
+    def write_runs(self, rows: list[dict[str, Any]]) -> None:
+        """Write the rows of finished runs as one file, each row with its checksum."""
+        table = pa.Table.from_pylist(rows)
+        table = table.replace_schema_metadata({ROW_DIGEST_KEY: ",".join(_row_digests(table))})
+        ids = [row["task_id"] for row in rows]
+        path = self.run_path(chunk_id(ids))
         with writing(path):
             atomic_write(path, lambda fh: pq.write_table(table, fh))
-            self.failed_path(row["task_id"]).unlink(missing_ok=True)  # a stale failure
+            for tid in ids:
+                self.failed_path(tid).unlink(missing_ok=True)  # a stale failure
 
     def write_failure(self, task: Task, error: str, traceback: str | None) -> None:
         record = {
@@ -383,47 +392,61 @@ class _Damaged(Exception):
     """A run file that cannot be counted as a finished run; the message says why."""
 
 
-def _read_run(path: Path, task: ManifestTask, metrics: list[str] | None) -> pa.Table:
+def _read_runs(
+    path: Path, tasks: dict[str, ManifestTask], metrics: list[str] | None
+) -> tuple[pa.Table, list[str]]:
+    """The verified rows of a run file and their task ids; :class:`_Damaged` says why not."""
     if not path.is_file():
         raise _Damaged("not a file")
     if path.stat().st_size > MAX_RUN_FILE_BYTES:
-        raise _Damaged(f"{path.stat().st_size} bytes, too large for one run")
+        raise _Damaged(f"{path.stat().st_size} bytes, too large for a run file")
     try:
         table = pq.read_table(pa.BufferReader(path.read_bytes()))
         rows = table.to_pylist()  # decodes names and values: a damaged one raises here
         digest = (table.schema.metadata or {}).get(ROW_DIGEST_KEY)
-        intact = (
-            digest is None
-            or len(rows) != 1
-            or digest.decode("ascii", "replace") == _row_digest(table)
+        # A file written before run files carried checksums has none: checked without it.
+        intact = digest is None or digest.decode("ascii", "replace").split(",") == (
+            _row_digests(table, rows)
         )
     except OSError as exc:
         raise _Damaged(f"unreadable: {_cause(exc)}") from None
     except Exception as exc:  # pyarrow raises many kinds for bytes that are not Parquet
         raise _Damaged(f"unreadable ({type(exc).__name__})") from None
-    if len(rows) != 1:
-        raise _Damaged(f"holds {len(rows)} rows, not 1")
+    if not rows:
+        raise _Damaged("holds no rows")
     if not intact:
         raise _Damaged("its content does not match its checksum")
-    row = rows[0]
-    if row.get("task_id") != task.id:
-        raise _Damaged(f"holds the row of task {row.get('task_id')!r}")
-    if row.get("seed") != task.seed or {k: row.get(k) for k in task.params} != task.params:
-        raise _Damaged("its seed or parameters are not those of its task")
-    if row.get("status") != "ok":
-        raise _Damaged(f"status {row.get('status')!r}")
-    missing = [m for m in metrics or () if m not in row]
-    if missing:
-        raise _Damaged(f"lacks the metrics {', '.join(missing)}")
-    return table
+    ids = [row.get("task_id") for row in rows]
+    if any(tid not in tasks for tid in ids):
+        raise _Damaged("not a run of this sweep")
+    if len(set(ids)) != len(ids):
+        raise _Damaged("holds a run twice")
+    if chunk_id(ids) != path.stem:  # a copy, or another file's content under this name
+        raise _Damaged(
+            f"holds the row of task {ids[0]!r}"
+            if len(ids) == 1
+            else f"its name is not that of the {len(ids)} runs it holds"
+        )
+    for row in rows:
+        task = tasks[row["task_id"]]
+        if row.get("seed") != task.seed or {k: row.get(k) for k in task.params} != task.params:
+            raise _Damaged(f"the seed or parameters of run {task.id} are not those of its task")
+        if row.get("status") != "ok":
+            raise _Damaged(f"status {row.get('status')!r}")
+        missing = [m for m in metrics or () if m not in row]
+        if missing:
+            raise _Damaged(f"lacks the metrics {', '.join(missing)}")
+    return table, ids
 
 
-def _row_digest(table: pa.Table) -> str:
-    # Of the row as Parquet gives it back (names, types and values), so a read re-derives it.
-    row = table.to_pylist()[0]
+def _row_digests(table: pa.Table, rows: list[dict[str, Any]] | None = None) -> list[str]:
+    # Of each row as Parquet gives it back (names, types and values), so a read re-derives it.
     types = {f.name: str(f.type) for f in table.schema}
-    text = json.dumps({"row": row, "types": types}, sort_keys=True, default=str)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+    out = []
+    for row in table.to_pylist() if rows is None else rows:
+        text = json.dumps({"row": row, "types": types}, sort_keys=True, default=str)
+        out.append(hashlib.sha256(text.encode("utf-8")).hexdigest())
+    return out
 
 
 def _write_text(path: Path, text: str) -> None:

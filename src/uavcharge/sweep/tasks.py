@@ -7,14 +7,23 @@ import itertools
 import json
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from uavcharge.scenario import Scenario, ScenarioError
 from uavcharge.sweep.spec import SweepError, SweepSpec
 
-__all__ = ["RunResult", "Task", "canonical_json", "expand", "run_task", "task_id"]
+__all__ = [
+    "RunResult",
+    "Task",
+    "canonical_json",
+    "chunk_id",
+    "expand",
+    "run_chunk",
+    "run_task",
+    "task_id",
+]
 
 SimulateFn = Callable[[Scenario, int], Any]  # returns an object with a ``summary`` dict
 
@@ -55,6 +64,18 @@ def canonical_json(value: Any) -> str:
 def task_id(params: dict[str, Any], seed: int) -> str:
     """A stable id: the first 16 hex digits of sha256 over the canonical JSON of params and seed."""
     text = canonical_json({"params": params, "seed": seed})
+    return hashlib.sha256(text.encode("ascii")).hexdigest()[:16]
+
+
+def chunk_id(task_ids: Sequence[str]) -> str:
+    """The name of the run file that holds these runs, in this order.
+
+    One run: its task id (so a file of one run is named as every run file was before chunks).
+    More: the first 16 hex digits of sha256 over the canonical JSON list of the ids.
+    """
+    if len(task_ids) == 1:
+        return task_ids[0]
+    text = canonical_json({"chunk": list(task_ids)})
     return hashlib.sha256(text.encode("ascii")).hexdigest()[:16]
 
 
@@ -126,6 +147,16 @@ def run_task(task: Task, simulate_fn: SimulateFn | None = None) -> RunResult:
             traceback=traceback.format_exc(),
         )
     return RunResult(task.id, summary, time.perf_counter() - start_s)
+
+
+def run_chunk(tasks: Sequence[Task], simulate_fn: SimulateFn | None = None) -> list[RunResult]:
+    """Run tasks one after the other in this process, as :func:`run_task` does each.
+
+    One Dask task of a sweep: a chunk costs one scheduling round trip and one file write
+    however many runs it holds. Pure as :func:`run_task` is, so a rerun after a worker died
+    gives the same results.
+    """
+    return [run_task(task, simulate_fn) for task in tasks]
 
 
 def _resolved(scenario: Scenario, point: dict[str, Any]) -> dict[str, Any]:
