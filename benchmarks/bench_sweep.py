@@ -1,6 +1,12 @@
-"""Sweep throughput: speed-up of 2 Dask workers over 1, and the per-task overhead of Dask.
+"""Sweep throughput.
 
-Run from the repository root::
+Section ``sweep`` of the suite (``python -m benchmarks.run --only sweep``, issue 14 goal 3):
+the per-run overhead of a sweep of very short runs on a local Dask cluster of 2 processes,
+this tree (runs sent in chunks, one file per chunk) against main @ ``REFERENCE`` (one task
+and one file per run), each in a fresh process, alternating round by round.
+
+Run alone from the repository root, the older comparison of 2 Dask workers with 1 and of the
+per-task overhead of Dask against a serial sweep::
 
     .venv/bin/python -m benchmarks.bench_sweep [--seeds 8] [--horizon-s 3600] [--tiny-tasks 200]
 
@@ -17,12 +23,127 @@ import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from distributed import Client, LocalCluster
 from rich.console import Console
 from rich.table import Table
 
+from benchmarks.run import (
+    Goal,
+    Section,
+    Settings,
+    alternate,
+    fmt_ratio,
+    fmt_s,
+    median,
+    reference_sources,
+    round_ratio,
+)
 from uavcharge.sweep import SweepSpec, run_sweep
+
+if TYPE_CHECKING:
+    from distributed import Client
+
+REFERENCE = "ff160dd"  # main before goal 3: the same engine, one Dask task and file per run
+N_WORKERS = 2
+GOAL_RATIO, GOAL_PER_RUN_S = 5.0, 2e-3
+
+# ``python -c _OVERHEAD RUNS WORKERS``: in a fresh process, a local cluster of WORKERS processes
+# (started and warmed off the clock: imports and a first run on every worker, and a first
+# small sweep), then one timed sweep of RUNS tiny-preset runs over one unit time. Prints the
+# sweep's wall time, the sum of its runs' own times (elapsed_s, timed on the workers), the
+# number of runs and of run files.
+_OVERHEAD = """
+import json, logging, sys, tempfile, time
+from pathlib import Path
+from distributed import Client, LocalCluster
+from uavcharge.sweep import SweepSpec, collect, run_sweep
+
+def spec(start, count):
+    return SweepSpec.build({"preset": "tiny", "seeds": {"start": start, "count": count},
+                            "grid": {"timing.horizon_s": [120.0]}})
+
+def warm():
+    from uavcharge import Scenario, simulate
+    simulate(Scenario.preset("tiny"), 0)
+
+n, n_workers = int(sys.argv[1]), int(sys.argv[2])
+with LocalCluster(n_workers=n_workers, threads_per_worker=1, host="127.0.0.1",
+                  dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
+        Client(cluster) as client:
+    client.run(warm)
+    with tempfile.TemporaryDirectory() as tmp:
+        run_sweep(spec(10**6, 40), Path(tmp) / "warm", client=client, progress=False)
+        t0 = time.perf_counter()
+        report = run_sweep(spec(0, n), Path(tmp) / "out", client=client, progress=False)
+        wall_s = time.perf_counter() - t0
+        table = collect(Path(tmp) / "out")
+        files = len(list((Path(tmp) / "out" / "runs").iterdir()))
+if report.done != n:
+    raise SystemExit(f"{report.done} of {n} runs done")
+print(json.dumps({"wall_s": wall_s, "in_run_s": float(table["elapsed_s"].sum()), "runs": n,
+                  "files": files}))
+"""
+
+
+def run(settings: Settings) -> Section:
+    """Per-run overhead of a sweep of tiny runs on 2 local workers, main vs this tree."""
+    rounds, n = (2, 200) if settings.quick else (4, 400)
+    section = Section(
+        "sweep",
+        f"Issue 14: sweep overhead per run, {n} tiny-preset runs of one unit time (120 s) on a "
+        f"local cluster of {N_WORKERS} processes, this tree vs main @ {REFERENCE} "
+        f"({rounds} alternating rounds, fresh processes)",
+        ["code", "sweep wall", "runs' own time", "files", "overhead per run", "ratio"],
+    )
+    with reference_sources(REFERENCE) as sources:
+        if isinstance(sources, str):
+            section.notes.append(f"{sources}; not measured")
+            section.goals.append(Goal("sweep overhead per run", f"≥ {GOAL_RATIO:g}×", "—", None))
+            return section
+        args = ["-c", _OVERHEAD, str(n), str(N_WORKERS)]
+        out = alternate(sources, args, rounds, "sweep: overhead")
+    per_run = {name: [_overhead_s(r) for r in rounds_] for name, rounds_ in out.items()}
+    ratio = round_ratio(per_run["reference"], per_run["this tree"])
+    for name, label in (("reference", f"main @ {REFERENCE}"), ("this tree", "this tree")):
+        got = out[name]
+        section.table.append(
+            [
+                label,
+                fmt_s(median([r["wall_s"] for r in got])),
+                fmt_s(median([r["in_run_s"] for r in got])),
+                f"{median([r['files'] for r in got]):g}",
+                fmt_s(median(per_run[name])),
+                "1×" if name == "reference" else fmt_ratio(ratio),
+            ]
+        )
+    section.rows = [{"source": name, "rounds": rounds_} for name, rounds_ in out.items()]
+    section.notes = [
+        f"overhead per run = ({N_WORKERS} × sweep wall − Σ runs' own elapsed_s) / runs: the "
+        "worker time not spent in runs (scheduling, pickling, the client's writes and checks, "
+        "start and end of the sweep); the cluster's start-up and a first sweep are off the clock",
+        "ratio = median over rounds of main's overhead / this tree's",
+    ]
+    new_s = median(per_run["this tree"])
+    section.goals = [
+        Goal(
+            "sweep overhead per run, short runs (issue 14)",
+            f"≥ {GOAL_RATIO:g}× less",
+            fmt_ratio(ratio),
+            ratio >= GOAL_RATIO,
+        ),
+        Goal(
+            "sweep overhead per run on a local cluster",
+            f"≤ {fmt_s(GOAL_PER_RUN_S)}",
+            fmt_s(new_s),
+            new_s <= GOAL_PER_RUN_S,
+        ),
+    ]
+    return section
+
+
+def _overhead_s(r: dict) -> float:
+    return (N_WORKERS * r["wall_s"] - r["in_run_s"]) / r["runs"]
 
 
 def timed_sweep(spec: SweepSpec, repeats: int, **where) -> float:
@@ -39,6 +160,8 @@ def timed_sweep(spec: SweepSpec, repeats: int, **where) -> float:
 
 def on_cluster(n_workers: int, measure: Callable[[Client], float]) -> tuple[float, float]:
     """(start-up time, ``measure(client)``) on a fresh local cluster of ``n_workers``."""
+    from distributed import Client, LocalCluster
+
     start_s = time.perf_counter()
     with (
         LocalCluster(

@@ -5,9 +5,10 @@ Sections: ``stage2`` and ``stage1`` (exact solves against cvxpy and scipy.optimi
 the closed loop it replaced), ``speedup`` (issue 14: per run, one-off run, import, compile,
 against main before it), ``power`` (the power-control step), ``large`` (1000 and 2000 MBS
 drones against main before issue 14, 5000 for memory), ``reproduce`` (``make run`` against
-main before issue 14). Each prints a table of medians and ratios measured side by side in
-this one run and all of it goes to one JSON file. No time is asserted anywhere; goals are
-reported as met or not.
+main before issue 14), ``view`` (the run viewer), ``sweep`` (issue 14: a sweep's overhead per
+run on a local cluster, against main before chunks). Each prints a table of medians and ratios
+measured side by side in this one run and all of it goes to one JSON file. No time is asserted
+anywhere; goals are reported as met or not.
 
 This module also holds the harness the sections share: the settings, spawned worker
 processes with hard timeouts, a reference commit's sources run in fresh processes
@@ -38,7 +39,8 @@ from typing import Any
 
 RESULTS = Path(__file__).resolve().parent / "results"
 SECTIONS = (
-    "stage2", "stage1", "sim", "engine", "speedup", "power", "envs", "large", "reproduce", "view"
+    "stage2", "stage1", "sim", "engine", "speedup", "power", "envs", "large", "reproduce", "view",
+    "sweep",
 )  # fmt: skip
 WORKER_MEMORY_BYTES = 10 * 2**30  # a reference that needs more fails instead of the machine
 INIT_TIMEOUT_S = 120.0
@@ -570,6 +572,7 @@ def _runner(name: str) -> Callable[[Settings], Section]:
         bench_speedup,
         bench_stage1,
         bench_stage2,
+        bench_sweep,
         bench_view,
     )
 
@@ -584,6 +587,7 @@ def _runner(name: str) -> Callable[[Settings], Section]:
         "envs": bench_envs.run,
         "large": bench_sim.run_large,
         "view": bench_view.run,
+        "sweep": bench_sweep.run,
     }[name]
 
 

@@ -28,6 +28,7 @@ from uavcharge.sweep.progress import SweepProgress
 from uavcharge.sweep.spec import MAX_CHUNK, SweepError, SweepSpec
 from uavcharge.sweep.store import Growth, SweepDir, SweepPlan, SweepWriteError, run_row
 from uavcharge.sweep.tasks import (
+    Chunk,
     RunResult,
     SimulateFn,
     Task,
@@ -180,7 +181,8 @@ def run_sweep(
                         _run_here(part, simulate_fn, record, bar, report)
                 else:
                     parts = chunks_of(pending, chunk, _threads(dask_client))
-                    _run_on_dask(dask_client, parts, simulate_fn, record)
+                    keys = f"uavcharge-run-{plan.manifest.sweep_id}"
+                    _run_on_dask(dask_client, parts, keys, simulate_fn, record)
         except KeyboardInterrupt:
             raise SweepInterrupted(report.skipped + report.done, report.total, store.root) from None
         except SweepWriteError as exc:
@@ -219,16 +221,22 @@ def _run_here(
 
 
 def _run_on_dask(
-    client: Client, chunks: list[list[Task]], simulate_fn: SimulateFn | None, record: Recorder
+    client: Client,
+    chunks: list[list[Task]],
+    prefix: str,
+    simulate_fn: SimulateFn | None,
+    record: Recorder,
 ) -> None:
     from dask.base import tokenize
     from distributed import as_completed
 
-    # Keys name the chunk's runs, so a rerun of one key is the same runs.
-    prefix = "uavcharge-run" if simulate_fn is None else f"uavcharge-run-{tokenize(simulate_fn)}"
-    by_key = {f"{prefix}-{chunk_id([t.id for t in c])}": c for c in chunks}
+    # Keys name the sweep and the chunk's runs, so a rerun of one key is the same runs.
+    if simulate_fn is not None:
+        prefix = f"{prefix}-{tokenize(simulate_fn)}"
+    work = [Chunk(f"{prefix}-{chunk_id([t.id for t in c])}", tuple(c)) for c in chunks]
+    by_key = {c.key: c.tasks for c in work}
     futures = client.map(
-        run_chunk, chunks, simulate_fn=simulate_fn, key=list(by_key), retries=RETRIES, pure=True
+        run_chunk, work, simulate_fn=simulate_fn, key=list(by_key), retries=RETRIES, pure=True
     )
     in_flight = sum(len(c) for c in chunks)
     longest = max(len(c) for c in chunks)
@@ -245,7 +253,7 @@ def _run_on_dask(
         client.cancel([f for f in futures if not f.done()])
 
 
-def _outcome(future: Future, tasks: list[Task]) -> list[RunResult]:
+def _outcome(future: Future, tasks: Sequence[Task]) -> list[RunResult]:
     if future.status == "finished":
         return future.result()
     # The chunk itself never raises (run_task catches); this is Dask giving up on it, e.g.

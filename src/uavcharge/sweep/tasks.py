@@ -15,6 +15,7 @@ from uavcharge.scenario import Scenario, ScenarioError
 from uavcharge.sweep.spec import SweepError, SweepSpec
 
 __all__ = [
+    "Chunk",
     "RunResult",
     "Task",
     "canonical_json",
@@ -37,6 +38,19 @@ class Task:
     params: dict[str, Any]  # dotted key -> value as the validated scenario holds it (JSON types)
     scenario: Scenario
     plugins: tuple[str, ...] = ()  # plug-in modules / files the run's policies need
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """Runs that one Dask task runs in turn; ``key`` is its Dask key."""
+
+    key: str
+    tasks: tuple[Task, ...]
+
+    def __dask_tokenize__(self) -> str:
+        # The key names the runs already; Dask's own token pickles every task's scenario to
+        # hash it, which took 0.5 ms per run.
+        return self.key
 
 
 @dataclass(frozen=True)
@@ -149,14 +163,14 @@ def run_task(task: Task, simulate_fn: SimulateFn | None = None) -> RunResult:
     return RunResult(task.id, summary, time.perf_counter() - start_s)
 
 
-def run_chunk(tasks: Sequence[Task], simulate_fn: SimulateFn | None = None) -> list[RunResult]:
-    """Run tasks one after the other in this process, as :func:`run_task` does each.
+def run_chunk(chunk: Chunk, simulate_fn: SimulateFn | None = None) -> list[RunResult]:
+    """Run a chunk's tasks one after the other, each as :func:`run_task` does.
 
     One Dask task of a sweep: a chunk costs one scheduling round trip and one file write
     however many runs it holds. Pure as :func:`run_task` is, so a rerun after a worker died
     gives the same results.
     """
-    return [run_task(task, simulate_fn) for task in tasks]
+    return [run_task(task, simulate_fn) for task in chunk.tasks]
 
 
 def _resolved(scenario: Scenario, point: dict[str, Any]) -> dict[str, Any]:
