@@ -190,12 +190,8 @@ simulate(Scenario.preset("tiny").with_overrides({"policy.stage1": "proposed",
          "policy.stage2": "paper", "policy.power": "dpp"}), 0)
 sc = Scenario.preset("paper")
 fleet = {"n_mbs": int(n_mbs), "n_chargers": int(n_chg), "n_towers": int(n_towers)}
-if sys.argv[6:] == ["unchecked"]:  # past the scenario's size limit (docs/limits.md)
-    timing = sc.timing.model_copy(update={"horizon_s": float(horizon_s)})
-    sc = sc.model_copy(update={"fleet": sc.fleet.model_copy(update=fleet), "timing": timing})
-else:
-    over = {f"fleet.{k}": v for k, v in fleet.items()} | {"timing.horizon_s": float(horizon_s)}
-    sc = sc.with_overrides(over)
+over = {f"fleet.{k}": v for k, v in fleet.items()} | {"timing.horizon_s": float(horizon_s)}
+sc = sc.with_overrides(over)
 before = hwm()
 t0 = time.perf_counter()
 r = simulate(sc, int(seed))
@@ -248,9 +244,8 @@ def run_large(settings: Settings) -> Section:
     if not quick:
         n_mbs, n_chg, n_towers, horizon_s = MEMORY_CELL
         progress(f"large: ({n_mbs}, {n_chg}) memory, one unit time")
-        # Scenario.size estimates this at ~70 GiB (1500 B per pair, the MILP policies' cost) and
-        # refuses it; built past that check, the run shows what the paper's policies need.
-        args = ["-c", _LARGE_CHILD, *map(str, (*MEMORY_CELL, 0)), "unchecked"]
+        # Scenario.size estimates this at 5.1 GiB (100 B per pair of an assignment policy).
+        args = ["-c", _LARGE_CHILD, *map(str, (*MEMORY_CELL, 0))]
         try:
             memory = child_json(RESULTS.parent.parent / "src", args, CHILD_TIMEOUT_S)
         except Exception as exc:  # reported, not raised: the suite goes on

@@ -17,8 +17,10 @@ from pydantic import BaseModel
 
 from uavcharge import PRESETS, Scenario, ScenarioError, simulate
 from uavcharge.scenario import (
+    ASSIGNMENT_STAGE2,
     MAX_MEMORY_BYTES,
     MAX_SLOTS,
+    MILP_STAGE2,
     RunSize,
     field_ranges,
     require_scenario,
@@ -244,7 +246,7 @@ def test_require_seed() -> None:
         ({"timing.horizon_s": 1e8}, "99,999,960 power-control slots"),
         (
             {"fleet.n_mbs": 100_000, "fleet.n_chargers": 100_000},
-            "about 13.7 TiB of memory (estimate), above the limit of 16 GiB",
+            "about 957 GiB of memory (estimate), above the limit of 16 GiB",
         ),
     ],
 )
@@ -312,14 +314,52 @@ def test_size_estimate_is_the_documented_sum() -> None:
     assert (size.units, size.slots) == (60, 60 * 120)
     by_hand = (
         300 * 2**20
-        + 1500 * 25 * 50  # pairs of stage 2 (25 MBS drones x 50 chargers)
+        + 100 * 25 * 50  # pairs of stage 2 (25 MBS drones x 50 chargers), an assignment
         + 400 * 61 * 75  # 61 unit boundaries x 75 drones
         + 30 * 7200 * 25  # slots x MBS drones
         + 100 * 60 * 75  # slots of one phase x drones
     )
     assert size.memory_bytes == by_hand
     big = Scenario.preset("paper").with_overrides({"fleet.n_towers": 1000})
-    assert "1,000 x 50 pairs" in big.size.largest  # towers on the rows of stage 1
+    assert "1,000 x 50 pairs of each stage-1" in big.size.largest  # towers x chargers
+
+
+@pytest.mark.parametrize(
+    "stage2, plates, per_pair",
+    [
+        ("paper", 1, 100),
+        ("greedy-best-nearest", 3, 300),  # one row per plate
+        ("max-lifetime", 1, 100),  # one plate: an assignment
+        ("max-energy", 2, 1500),  # several plates: a MILP
+        ("max-lifetime", 4, 3000),
+        ("some-plugin-rule", 1, 1500),  # nothing is known of a plug-in's rule: as a MILP
+        ("some-plugin-rule", 3, 2250),
+    ],
+)
+def test_size_estimate_follows_the_stage2_policy(stage2: str, plates: int, per_pair: int) -> None:
+    assert RunSize.stage2_pair_bytes(stage2, plates) == per_pair
+    args = (1, (60, 60), 5000, 10_000, 20)
+    size = RunSize.of(*args, stage2=stage2, mbs_plates=plates)
+    other = RunSize.of(*args, stage2="none", mbs_plates=plates)
+    assert size.memory_bytes - other.memory_bytes == (per_pair - 100 * plates) * 5000 * 10_000
+    assert f"policy.stage2 = {stage2!r}" in size.largest
+
+
+def test_every_builtin_stage2_policy_has_its_measured_cost() -> None:
+    from uavcharge.policies import STAGE2
+
+    assert set(STAGE2) == ASSIGNMENT_STAGE2 | MILP_STAGE2
+
+
+def test_5000_mbs_drones_with_an_assignment_fit_and_a_milp_does_not() -> None:
+    big = {"fleet.n_mbs": 5000, "fleet.n_chargers": 10_000, "fleet.n_towers": 20}
+    big |= {"timing.horizon_s": 120.0}
+    greedy = Scenario.preset("paper").with_overrides(big | {"policy.stage2": "greedy-best"})
+    assert greedy.size.memory_bytes < MAX_MEMORY_BYTES  # 5.1 GiB; 2.8 GiB measured
+    with pytest.raises(ScenarioError, match=r"about 70.3 GiB of memory.*policy.stage2 = 'max-"):
+        Scenario.preset("paper").with_overrides(
+            big | {"policy.stage2": "max-energy", "fleet.mbs_plates": 2}
+        )
 
 
 _MEASURE = """
@@ -349,10 +389,12 @@ with tempfile.TemporaryDirectory() as d:  # imports and first-use pools, before 
     [
         {"fleet.n_mbs": 150, "fleet.n_chargers": 200, "timing.horizon_s": 240.0}
         | {"policy.stage2": "max-lifetime", "fleet.mbs_plates": 2},  # pairs, the MILP
+        {"fleet.n_mbs": 1000, "fleet.n_chargers": 2000, "fleet.n_towers": 20}
+        | {"timing.horizon_s": 120.0, "policy.stage2": "max-lifetime"},  # an assignment's
         {"timing.slot_s": 0.02, "timing.horizon_s": 1200.0, "fleet.n_mbs": 40},  # slots
         {"timing.horizon_s": 36_000.0, "fleet.n_chargers": 300},  # unit times
     ],
-    ids=["pairs", "slots", "units"],
+    ids=["pairs", "assignment-pairs", "slots", "units"],
 )
 def test_size_estimate_bounds_the_memory_used(overrides: dict) -> None:
     """The peak resident memory a run adds (simulate and write, in a fresh process after a

@@ -57,6 +57,17 @@ MAX_SLOTS = 10_000_000  # power-control slots in the horizon
 MAX_MEMORY_BYTES = 16 * 2**30
 MAX_SEED = 2**63 - 1  # seeds are stored as int64
 KINDS = ("mbs", "charger")  # the two drone kinds
+# Built-in stage-2 policies by what they allocate (RunSize): assignments, and those that are
+# MILPs with several plates per MBS drone (one plate: assignments too).
+MILP_STAGE2 = frozenset({"max-energy", "max-lifetime"})
+ASSIGNMENT_STAGE2 = frozenset(
+    {"paper", "random", "none"}
+    | {
+        f"greedy-{w}{by}"
+        for w in ("best", "worst")
+        for by in ("", "-nearest", "-richest", "-random")
+    }
+)
 
 
 def _real(default: float, lo: float, hi: float, *, above: bool = False) -> Any:
@@ -529,6 +540,8 @@ class Scenario(_Section):
             self.fleet.n_mbs,
             self.fleet.n_chargers,
             self.fleet.n_towers,
+            stage2=self.policy.stage2,
+            mbs_plates=self.fleet.mbs_plates,
         )
 
     # ----------------------------------------------------------------- construction
@@ -637,8 +650,9 @@ class RunSize:
     memory (the process included), with what dominates that estimate.
 
     The estimate is a sum of per-element costs measured on the engine (docs/limits.md): the
-    [rows, n_chg] arrays of one matching, the records kept per unit time and per slot, the
-    working arrays of one phase and the time-series table written at the end.
+    pair arrays of one matching (stage 1: towers x charging drones; stage 2: MBS drones x
+    charging drones, at what the stage-2 policy allocates), the records kept per unit time
+    and per slot, the working arrays of one phase and the time-series table written at the end.
     """
 
     units: int
@@ -648,22 +662,49 @@ class RunSize:
 
     # Upper estimates of measured peak resident memory: 1.3-3x above it (docs/limits.md).
     BASE_BYTES = 300 * 2**20  # interpreter, libraries, first-use pools (231 MB measured)
-    PAIR_BYTES = 1500  # per (MBS drone or tower, charging drone) pair: HiGHS's MILPs of
-    # max-energy / max-lifetime with several plates need ~950 B, the other policies ~150 B
+    PAIR_BYTES = 1500  # per pair of stage 1, and at least per pair of a stage-2 MILP or plug-in
+    MILP_PLATE_BYTES = 750  # per pair and plate where HiGHS may solve a MILP (max-energy /
+    # max-lifetime with several plates: 170-870 B measured with 2 plates, 1310 B with 4)
+    ASSIGNMENT_PAIR_BYTES = 100  # per (MBS drone, charging drone) pair and plate of the other
+    # built-in stage-2 policies, the engine's pair arrays included: 47-68 B measured with one
+    # plate at 2e6-8e6 pairs, 53-90 B with two
     UNIT_BYTES = 400  # per drone per unit-time boundary: records and the time-series table
     SLOT_BYTES = 30  # per MBS drone per slot: backlog, power and service records, summary
     PHASE_BYTES = 100  # per drone per slot of the longer phase: that phase's working arrays
 
     @classmethod
     def of(
-        cls, units: int, phase_slots: tuple[int, int], n_mbs: int, n_chargers: int, n_towers: int
+        cls,
+        units: int,
+        phase_slots: tuple[int, int],
+        n_mbs: int,
+        n_chargers: int,
+        n_towers: int,
+        *,
+        stage2: str,
+        mbs_plates: int,
     ) -> RunSize:
         slots = units * sum(phase_slots)
         drones = n_mbs + n_chargers
-        rows = max(n_mbs, n_towers)
+        stage1_bytes = cls.PAIR_BYTES * n_towers * n_chargers
+        stage2_bytes = cls.stage2_pair_bytes(stage2, mbs_plates) * n_mbs * n_chargers
+        # The two matchings never hold their arrays at once: the larger counts.
+        pairs = (
+            (
+                f"the {n_towers:,} x {n_chargers:,} pairs of each stage-1 matching "
+                "(fleet.n_towers, fleet.n_chargers)",
+                stage1_bytes,
+            )
+            if stage1_bytes > stage2_bytes
+            else (
+                f"the {n_mbs:,} x {n_chargers:,} pairs of each stage-2 matching "
+                f"(fleet.n_mbs, fleet.n_chargers, policy.stage2 = {stage2!r}, "
+                f"fleet.mbs_plates = {mbs_plates})",
+                stage2_bytes,
+            )
+        )
         parts = {
-            f"the {rows:,} x {n_chargers:,} pairs of each matching "
-            "(fleet.n_mbs or fleet.n_towers, fleet.n_chargers)": cls.PAIR_BYTES * rows * n_chargers,
+            pairs[0]: pairs[1],
             f"the records of {drones:,} drones at {units + 1:,} unit-time boundaries "
             "(fleet, timing.horizon_s)": cls.UNIT_BYTES * (units + 1) * drones,
             f"the records of {n_mbs:,} MBS drones over {slots:,} slots "
@@ -675,6 +716,14 @@ class RunSize:
         }
         largest = max(parts, key=parts.__getitem__)
         return cls(units, slots, cls.BASE_BYTES + sum(parts.values()), largest)
+
+    @classmethod
+    def stage2_pair_bytes(cls, stage2: str, mbs_plates: int) -> int:
+        """Bytes per (MBS drone, charging drone) pair of one stage-2 round of ``stage2``."""
+        if stage2 in ASSIGNMENT_STAGE2 or (stage2 in MILP_STAGE2 and mbs_plates == 1):
+            return cls.ASSIGNMENT_PAIR_BYTES * mbs_plates  # one row per plate
+        # A MILP; or a plug-in's rule, of which nothing is known: costed as one.
+        return max(cls.PAIR_BYTES, cls.MILP_PLATE_BYTES * mbs_plates)
 
 
 def require_scenario(scenario: object, name: str = "scenario") -> Scenario:
