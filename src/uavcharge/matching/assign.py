@@ -148,11 +148,12 @@ def _useful(value: FloatArray, allowed: BoolArray, n_slots: int) -> tuple[BoolAr
     ranked = np.where(allowed, -value, np.inf)
     part = np.argpartition(ranked, n_slots - 1, axis=1)
     best = part[:, :n_slots]
+    rows = np.arange(value.shape[0])[:, None]  # indexing as take_along_axis, without its setup
     useful = np.zeros(value.shape[1], dtype=bool)
-    useful[best[np.take_along_axis(allowed, best, axis=1)]] = True
+    useful[best[allowed[rows, best]]] = True
     # argpartition puts the n_slots-th smallest at n_slots - 1 and nothing smaller after it
-    kth = np.take_along_axis(ranked, part[:, n_slots - 1 : n_slots], axis=1)
-    rest = np.take_along_axis(ranked, part[:, n_slots:], axis=1)
+    kth = ranked[rows, part[:, n_slots - 1 : n_slots]]
+    rest = ranked[rows, part[:, n_slots:]]
     tied = bool(np.any((rest == kth) & np.isfinite(kth)))
     return useful, tied
 
