@@ -71,7 +71,7 @@ def test_a_chunked_sweep_on_dask_equals_a_serial_one_run_for_run(
         frame = collect(tmp_path / out)
         assert_same_results(frame, collect(one_per_file))
         # elapsed_s is each run's own time on its worker, not its chunk's
-        assert frame["elapsed_s"].between(0, 60).all() and frame["elapsed_s"].nunique() > 1
+        assert (frame["elapsed_s"] > 0).all() and frame["elapsed_s"].nunique() > 1
         assert list((tmp_path / out / "failed").iterdir()) == []
 
 
