@@ -70,8 +70,11 @@ def test_a_chunked_sweep_on_dask_equals_a_serial_one_run_for_run(
     for out in ("fixed", "default"):
         frame = collect(tmp_path / out)
         assert_same_results(frame, collect(one_per_file))
-        # elapsed_s is each run's own time on its worker, not its chunk's
-        assert (frame["elapsed_s"] > 0).all() and frame["elapsed_s"].nunique() > 1
+        # elapsed_s is each run's own time on its worker, not its chunk's copied to every row
+        assert (frame["elapsed_s"] > 0).all()
+        for path in (tmp_path / out / "runs").iterdir():
+            times = pq.read_table(path, columns=["elapsed_s"])["elapsed_s"].to_pylist()
+            assert len(times) == 1 or len(set(times)) > 1
         assert list((tmp_path / out / "failed").iterdir()) == []
 
 
