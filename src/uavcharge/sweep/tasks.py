@@ -26,7 +26,7 @@ __all__ = [
     "task_id",
 ]
 
-SimulateFn = Callable[[Scenario, int], Any]  # returns an object with a ``summary`` dict
+SimulateFn = Callable[[Scenario, int], Any]  # returns an object with a ``summary`` mapping
 
 
 @dataclass(frozen=True)
