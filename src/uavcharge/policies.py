@@ -84,7 +84,28 @@ class PolicySpec:
         return doc.splitlines()[0] if doc else ""
 
 
-_BUILTIN: dict[Kind, dict[str, AnyPolicy]] = {"stage1": STAGE1, "stage2": STAGE2, "power": POWER}
+def _lookahead(kind: Kind) -> AnyPolicy:
+    """The lookahead policy of ``kind``, imported on its first call: it builds on the bound's
+    relaxation (uavcharge.bounds), a layer above this registry."""
+
+    def policy(inst, ctx):  # type: ignore[no-untyped-def]
+        from uavcharge import lookahead
+
+        return getattr(lookahead, f"lookahead_{kind}")(inst, ctx)
+
+    policy.__name__ = policy.__qualname__ = f"lookahead_{kind}"
+    policy.__doc__ = (
+        f"Rolling horizon: the bound's LP over policy.lookahead_units unit times, unit 0 "
+        f"rounded; {'proposed' if kind == 'stage1' else 'max-lifetime'} where it fails."
+    )
+    return policy
+
+
+_BUILTIN: dict[Kind, dict[str, AnyPolicy]] = {
+    "stage1": {**STAGE1, "lookahead": _lookahead("stage1")},
+    "stage2": {**STAGE2, "lookahead": _lookahead("stage2")},
+    "power": POWER,
+}
 _REGISTRY: dict[Kind, dict[str, PolicySpec]] = {
     kind: {name: PolicySpec(kind, name, fn, "uavcharge", True) for name, fn in table.items()}
     for kind, table in _BUILTIN.items()

@@ -277,6 +277,8 @@ class PolicyConfig(_Section):
     power: PolicyName = "max-pa"
     keep_return_energy: bool = False  # chargers keep the energy to fly back to the nearest tower
     solver_time_limit_s: float = _real(10.0, 1e-3, 86_400.0)
+    # the lookahead policy plans this many unit times ahead (docs/policies.md)
+    lookahead_units: int = _count(4, 1, 100)
 
 
 # [layout] values take the ranges of the fields they replace: one definition of each range.

@@ -150,8 +150,9 @@ class LinearProgram:
     ) -> None:
         self.cost, self.a = cost, sp.csc_array(a)
         self.row_lo, self.row_hi = row_lo.copy(), row_hi.copy()
-        self.col_lo, self.col_hi = col_lo, col_hi
+        self.col_lo, self.col_hi = col_lo.copy(), col_hi.copy()
         self.solves = 0
+        self.time_limit_s = np.inf  # HiGHS's wall-clock limit per solve (a planner's budget)
         finite = np.concatenate([row_lo, row_hi, col_lo, col_hi])
         self.scale = float(max(1.0, np.abs(finite[np.isfinite(finite)]).max(initial=1.0)))
         h = highs_model(cost, self.a, (self.row_lo, self.row_hi), (col_lo, col_hi))
@@ -182,6 +183,16 @@ class LinearProgram:
                 raise ValueError(f"coefficient ({r}, {c}) is not an entry of the matrix")
             a.data[pos] = v
             self._h.changeCoeff(int(r), int(c), float(v))
+
+    def set_col_bounds(self, cols: IntArray, lo: ArrayLike, hi: ArrayLike) -> None:
+        """Change column bounds (kept finite: the dual bound relies on it)."""
+        cols = np.asarray(cols, dtype=np.int64).ravel()
+        lo_a = np.broadcast_to(np.asarray(lo, dtype=np.float64), cols.shape).copy()
+        hi_a = np.broadcast_to(np.asarray(hi, dtype=np.float64), cols.shape).copy()
+        if not (np.all(np.isfinite(lo_a)) and np.all(np.isfinite(hi_a))) or np.any(lo_a > hi_a):
+            raise ValueError("column bounds must be finite with lo <= hi")
+        self.col_lo[cols], self.col_hi[cols] = lo_a, hi_a
+        self._h.changeColsBounds(cols.size, cols.astype(np.int32), lo_a, hi_a)
 
     def set_cost(self, cols: IntArray, values: ArrayLike) -> None:
         """Replace the objective coefficients of ``cols`` (a planner's own objective)."""
@@ -214,6 +225,7 @@ class LinearProgram:
             h.clearSolver()
         ipm = cold and self.a.shape[1] >= IPM_MIN_COLS
         h.setOptionValue("solver", "ipm" if ipm else "simplex")
+        h.setOptionValue("time_limit", float(self.time_limit_s))
         run_highs(h)
         self.solves += 1
         status = h.modelStatusToString(h.getModelStatus())

@@ -63,12 +63,14 @@ def guarded(
     solve: Callable[[float, Arrays], Solution],
     fallback: Callable[[Arrays], IntArray],
     arrays: Arrays | None = None,
+    fallback_name: str = "greedy-best",
 ) -> MatchResult:
     """``solve(deadline, arrays)``, map back, verify; on any failure ``fallback(arrays)``.
 
     ``arrays`` holds the instance's derived arrays, shared by the solver, the energy and the
     verification (given when the caller has them: ``PolicyContext.arrays``). The fallback (the
-    greedy-best policy)'s result has status "fallback" and a message saying why.
+    ``fallback_name`` policy, greedy-best unless said)'s result has status "fallback" and a
+    message saying why.
     """
     t0 = time.perf_counter()
     if arrays is None:
@@ -85,7 +87,7 @@ def guarded(
             raise RuntimeError(f"solution fails verification: {'; '.join(problems[:3])}")
         return result
     except Exception as exc:  # a solver problem must never end a run
-        why = f"{type(exc).__name__}: {exc}; the greedy-best matching is used"
+        why = f"{type(exc).__name__}: {exc}; the {fallback_name} matching is used"
         return finish(inst, policy, Solution(fallback(arrays), "fallback", why), t0, arrays)
 
 

@@ -13,14 +13,20 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from uavcharge.matching.baselines import GREEDY_PICKS, greedy_name
 from uavcharge.result import Result
 
+if TYPE_CHECKING:
+    from uavcharge.scenario import Scenario
+
 __all__ = [
+    "BOUND_M_QUICK",
+    "BOUND_SEEDS",
+    "BOUND_TOL_S",
     "EXTRACTORS",
     "FIG6_HORIZON_S",
     "FIG6_M",
@@ -61,6 +67,17 @@ SENSITIVITY_SEEDS = 10  # at most this many seeds per sensitivity variant
 # (their runs of the main policies are the main experiments' own, shared).
 READING_SEEDS = 10
 READINGS_FIG6_M = FIG6_M_QUICK
+
+# The bound section (issue 13): the coverage-time bound of every (|M|, seed) of the Fig. 6
+# grid and the lookahead policy's runs, on fewer seeds than Fig. 6 (a bound takes 5-15 s, a
+# lookahead run up to half a minute at |M| = 50); the quick run keeps two small fleets.
+BOUND_SEEDS, BOUND_SEEDS_QUICK = 2, 1
+BOUND_M_QUICK = (1, 5)
+BOUND_TOL_S = 1.0  # the bound's bracket: its upper end is the bound, valid at any width
+# Lookahead variants: stage 2 alone (stage 1 the proposed matching, as in Fig. 6), both stages.
+LOOKAHEAD_VARIANTS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
+    {"stage2": {}, "both": {"policy.stage1": "lookahead"}}
+)
 
 STAGE1_POLICIES = ("proposed", "random", "greedy-worst", "greedy-best")
 STAGE2_POLICIES = ("paper", "greedy-best", "greedy-worst", "max-energy", "max-lifetime", "random")
@@ -146,7 +163,21 @@ def plan(seeds: int, quick: bool) -> list[Experiment]:
     # Table I's 25 MBS and 50 charging drones; the text's 50 / 25 too.
     fig5_fleets = {"table-i": {}, "text": {"fleet.n_mbs": 50, "fleet.n_chargers": 25}}
     reading_seeds = min(seeds, READING_SEEDS)
+    bound_seeds = BOUND_SEEDS_QUICK if quick else min(seeds, BOUND_SEEDS)
+    bound_m = BOUND_M_QUICK if quick else FIG6_M
     return [
+        # How far from the best possible: the bound of every (|M|, seed) of Fig. 6, and the
+        # lookahead policy run until its first MBS drop (its coverage-time; nothing later is
+        # read). First, as the longest runs, so that they start at once on the workers.
+        Experiment(
+            "bound", "paper-coverage", cov, "policy.stage2", ("lookahead",), "bound",
+            bound_seeds, sweep_key="fleet.n_mbs", sweep_values=bound_m,
+        ),
+        Experiment(
+            "lookahead", "paper-coverage", cov, "policy.stage2", ("lookahead",), "lookahead",
+            bound_seeds, variants=LOOKAHEAD_VARIANTS, sweep_key="fleet.n_mbs",
+            sweep_values=bound_m,
+        ),
         # Fig. 4 / Table II: 25 charging drones, one tower with 4 plates; the stage-2 and power
         # policies are the paper's for every stage-1 policy, so only stage 1 differs.
         Experiment(
@@ -341,10 +372,66 @@ EXTRACTORS: Mapping[str, Callable[[Result], dict[str, Any]]] = MappingProxyType(
 )
 
 
+def bound_record(scenario: Scenario, seed: int) -> dict[str, Any]:
+    """The coverage-time bound of (scenario, seed) (bounds.coverage_bound), in unit times."""
+    from uavcharge.bounds import coverage_bound
+
+    bound = coverage_bound(scenario, seed, tol_s=BOUND_TOL_S)
+    unit_s = scenario.unit_time_s
+    return {
+        "bound_units": bound.bound_s / unit_s,
+        "bound_censored": bound.censored,
+        "intake_bound_units": min(bound.intake_bound_s, bound.horizon_s) / unit_s,
+        "bound_solve_s": bound.solve_time_s,
+        "bound_lp_solves": bound.lp_solves,
+    }
+
+
+def lookahead_run(scenario: Scenario, seed: int) -> dict[str, Any]:
+    """A run until its first MBS drop, with the wall-clock time of every lookahead decision
+    (``Simulation.solver_time_s`` before and after it) and how many of them fell back to
+    their named built-in rule (status "fallback")."""
+    from uavcharge.engine import Simulation
+
+    sim = Simulation(scenario, seed)
+    planned = [scenario.policy.stage1 == "lookahead", scenario.policy.stage2 == "lookahead"]
+    times: list[float] = []
+    while not sim.done and sim.state.mbs_alive.all():  # the first drop sets the coverage-time
+        for stage in (0, 1):
+            before = sim.solver_time_s
+            sim.advance()
+            if planned[stage]:
+                times.append(sim.solver_time_s - before)
+    result = sim.result()
+    statuses = [
+        s
+        for stage, status in enumerate((result.stage1_status, result.stage2_status))
+        if planned[stage]
+        for s in status
+    ]
+    return {
+        "coverage_units": result.coverage_time_s / scenario.unit_time_s,
+        "coverage_censored": result.coverage_censored,
+        "decision_s": np.asarray(times),
+        "decisions": len(statuses),
+        "fallbacks": statuses.count("fallback"),
+        "time_limit_s": scenario.policy.solver_time_limit_s,
+        "lookahead_units": scenario.policy.lookahead_units,
+    }
+
+
+# Tasks that are not one simulate() call.
+SPECIAL: Mapping[str, Callable[[Scenario, int], dict[str, Any]]] = MappingProxyType(
+    {"bound": bound_record, "lookahead": lookahead_run}
+)
+
+
 def run_task(task: Task) -> dict[str, Any]:
     """Simulate one task and return its record (picklable: plain values and numpy arrays)."""
     from uavcharge.engine import simulate
     from uavcharge.scenario import Scenario
 
     scenario = Scenario.preset(task.preset).with_overrides(dict(task.overrides))
+    if task.extract in SPECIAL:
+        return SPECIAL[task.extract](scenario, task.seed)
     return EXTRACTORS[task.extract](simulate(scenario, task.seed))

@@ -16,7 +16,7 @@ import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from uavcharge.reproduce.tables import LEDGER_SINKS, Tables
+from uavcharge.reproduce.tables import LEDGER_SINKS, TARGET_PCT, Tables
 
 __all__ = ["LABELS", "write_figures"]
 
@@ -35,6 +35,8 @@ LABELS = {
     },
     "max-energy": "Max-energy (ours)",
     "max-lifetime": "Max-lifetime (ours)",
+    "lookahead": "Lookahead, stage 2 (ours)",
+    "lookahead-both": "Lookahead, stages 1+2 (ours)",
     "dpp": "DPP (eq. 25)",
     "max-pa": "Max PA",
     "min-pa": "min PA",
@@ -48,6 +50,8 @@ STYLE = {
     "greedy-worst": ("#d62728", "v"),
     "max-energy": ("#9467bd", "D"),
     "max-lifetime": ("#ff7f0e", "P"),
+    "lookahead": ("#000000", "*"),
+    "lookahead-both": ("#8c564b", "X"),
     "dpp": ("#1f77b4", None),
     "max-pa": ("#d62728", None),
     "min-pa": ("#2ca02c", None),
@@ -276,10 +280,41 @@ def coverage_vs_paper(t: Tables, out_dir: Path) -> list[Path]:
     return _save(fig, d, out_dir, "coverage_vs_paper")
 
 
+def bound_pct(t: Tables, out_dir: Path) -> list[Path]:
+    """Coverage-time as % of each (|M|, seed)'s bound, per policy; below, the bound itself."""
+    d = t.bound
+    if d.empty:
+        return []
+    fig, (ax, ax_b) = plt.subplots(
+        2, 1, figsize=(COLUMN_IN, 4.2), sharex=True, gridspec_kw={"height_ratios": [3, 1.2]}
+    )
+    for policy, g in d.sort_values("n_mbs").groupby("policy", sort=False):
+        y, h = g["pct"], g["pct_ci"].fillna(0.0)
+        lw = 1.8 if policy.startswith("lookahead") else 1.0
+        _line(ax, g["n_mbs"], y, policy, y - h, y + h, lw=lw)
+    ax.axhline(TARGET_PCT, color="k", lw=0.8, ls="--")
+    ax.text(1, TARGET_PCT + 0.3, f"{TARGET_PCT:g} %", fontsize=6, va="bottom")
+    ax.set_xscale("log")
+    ax.set_ylabel("coverage-time [% of the bound]")
+    ax.legend(loc="lower left", ncol=2, fontsize=5.5)
+    one = d.drop_duplicates("n_mbs").sort_values("n_mbs")
+    ax_b.plot(one["n_mbs"], one["bound_units"], color="k", marker=".", label="bound")
+    ax_b.plot(one["n_mbs"], one["intake_bound_units"], color="0.5", ls=":", label="intake bound")
+    ax_b.set_ylabel("bound [u]")
+    ax_b.legend(loc="upper right", fontsize=6)
+    ax_b.set_xlabel("number of MBS drones |M| (|C| = 25, n$_i^m$ = 1)")
+    ax_b.set_xticks(sorted(one["n_mbs"]), [str(m) for m in sorted(one["n_mbs"])])
+    ax_b.minorticks_off()
+    fig.tight_layout()
+    return _save(fig, d, out_dir, "bound_pct")
+
+
 def write_figures(t: Tables, out_dir: Path) -> list[Path]:
     """Every figure with its CSV; returns the paths written."""
     paths: list[Path] = []
     with plt.rc_context(RC):
-        for make in (fig4, fig5, fig6, fig7, fig7_tradeoff, ledger, coverage_vs_paper):
+        for make in (
+            fig4, fig5, fig6, fig7, fig7_tradeoff, ledger, coverage_vs_paper, bound_pct
+        ):  # fmt: skip
             paths += make(t, out_dir)
     return paths

@@ -24,6 +24,7 @@ from uavcharge.reproduce.tables import (
     PAPER,
     PRIMARY_READING,
     STABLE_BAND,
+    TARGET_PCT,
     Tables,
     mark,
 )
@@ -57,9 +58,25 @@ REPORT_TABLES: dict[str, list[Column]] = {
         ("±95% CI", "coverage_units_ci", 2), ("censored", "censored_fraction", 2), _SEEDS,
     ],
     "coverage_vs_paper": [
-        _POLICY, ("MBS drones", "n_mbs", 0), ("paper [u]", "paper_units", 2),
+        _POLICY, ("MBS drones", "n_mbs", 0), ("paper [u]", "ref_units", 2),
         ("ours [u]", "policy_units", 2), ("gain [u]", "diff_units", 2),
         ("±95% CI", "diff_ci", 2),
+    ],
+    "bound": [
+        ("MBS drones", "n_mbs", 0), _POLICY, ("% of bound", "pct", 2), ("±95% CI", "pct_ci", 2),
+        ("min %", "min_pct", 2), ("bound [u]", "bound_units", 2),
+        ("intake bound [u]", "intake_bound_units", 2), ("best", "best", None), _SEEDS,
+    ],
+    "lookahead_vs": [
+        _POLICY, ("vs", "vs", None), ("MBS drones", "n_mbs", 0), ("vs [u]", "ref_units", 2),
+        ("lookahead [u]", "policy_units", 2), ("difference [u]", "diff_units", 2),
+        ("±95% CI", "diff_ci", 2), ("pairs", "n_seeds", 0),
+    ],
+    "lookahead_solve": [
+        _POLICY, ("H [u]", "lookahead_units", 0), ("decisions", "decisions", 0),
+        ("fallbacks", "fallbacks", 0), ("median [s]", "median_s", 3), ("p95 [s]", "p95_s", 3),
+        ("max [s]", "max_s", 3), ("max at largest |M| [s]", "max_largest_s", 3),
+        ("limit [s]", "time_limit_s", 1),
     ],
     "queue": [
         _POLICY, ("mean backlog [bit]", "mean_backlog_bits", 4),
@@ -222,6 +239,9 @@ def _results(t: Tables, meta: dict[str, Any], budget: dict[str, float]) -> dict[
             "table3": _rows(t.table3),
             "fig6": _rows(t.fig6),
             "coverage_vs_paper": _rows(t.coverage_vs_paper),
+            "bound": _rows(t.bound),
+            "lookahead_vs": _rows(t.lookahead_vs),
+            "lookahead_solve": _rows(t.lookahead_solve),
             "queue": _rows(t.queue),
             "vtradeoff": _rows(t.vtradeoff),
             "ledger": _rows(t.ledger),
@@ -661,6 +681,61 @@ def _coverage_ranking(f6: list[dict], vs: list[dict]) -> str:
     return text + ".\n"
 
 
+def _bound_verdict(rows: list[dict]) -> str:
+    """Whether the best policy reaches TARGET_PCT of the bound at every |M| (issue 13)."""
+    best = [r for r in rows if r["best"]]
+    short = [r for r in best if r["pct"] < TARGET_PCT]
+    wins = pd.Series([r["policy"] for r in best]).value_counts()
+    names = ", ".join(f"{LABELS.get(k, k)} {v}" for k, v in wins.items())
+    text = (
+        f"Best policy per |M| (count over the {len(best)} values of |M|): {names}. It reaches "
+        f"{min(r['pct'] for r in best):.1f}-{max(r['pct'] for r in best):.1f} % of the bound. "
+    )
+    if not short:
+        return text + f"**Met**: ≥ {TARGET_PCT:g} % of the bound at every |M|.\n"
+    return text + (
+        f"**Not met** at {len(short)} of {len(best)} values of |M|: "
+        + ", ".join(f"|M| = {r['n_mbs']} ({r['pct']:.1f} %)" for r in short)
+        + ". There either the policies or the bound leave room; on tiny cases the bound sits "
+        "0.9 % (median) and at most 13 % above the exact optimum (docs/bounds.md §8), so "
+        "most of such a gap is expected to be the policies'; the grid itself is beyond "
+        "exhaustive search, so this is not shown here.\n"
+    )
+
+
+def _bound_section(res: dict[str, Any]) -> str:
+    """§5.1: every policy against the bound; lookahead against max-lifetime and paper."""
+    m, rows = res["meta"], res["bound"]
+    seeds = max(r["n_seeds"] for r in rows)
+    solve = res["lookahead_solve"]
+    lines = [
+        "\n### 5.1 How far from the best possible: coverage-time against the bound\n",
+        f"For each (|M|, seed) of the Fig. 6 grid on seeds 0-{seeds - 1} ({seeds} of the "
+        f"{m['seeds']} seeds, to keep the run short: a bound takes 5-15 s and a lookahead run "
+        "up to a minute), `uavcharge.bounds.coverage_bound` gives an upper bound on the "
+        "coverage-time of *any* policy the engine can run (docs/bounds.md); each run's "
+        "coverage-time is divided by the bound of its own (|M|, seed). `lookahead` plans "
+        f"{solve[0]['lookahead_units'] if solve else '?'} unit times ahead on the bound's "
+        "relaxation and carries out the first (docs/policies.md); `lookahead-both` plans stage 1 "
+        "too. The lower panel: the bound and the closed-form intake bound (the weakest MBS "
+        "drone at the receive cap over every u^m), mean over the seeds.\n",
+        "![coverage-time as % of the bound](bound_pct.png)\n",
+        _bound_verdict(rows),
+        _table("bound", rows),
+        "\nLookahead minus `max-lifetime` and minus `paper` (stage 1 proposed, DPP, as in "
+        "Fig. 6), coverage-time in unit times paired by seed; |M| = 0 is the whole grid, every "
+        "(|M|, seed) one pair.\n",
+        _table("lookahead_vs", res["lookahead_vs"]),
+        "\nWall-clock time per lookahead decision (model build, HiGHS, rounding, "
+        "verification), over every decision of these runs; a decision whose LP fails or "
+        "runs out of the limit falls back to `max-lifetime` (stage 2) or `proposed` "
+        "(stage 1) and is counted.\n",
+        _table("lookahead_solve", solve),
+        "",
+    ]
+    return "\n".join(lines)
+
+
 def report_text(res: dict[str, Any], figures: list[str]) -> str:
     """The Markdown of REPORT.md."""
     m, b, p = res["meta"], res["budget"], res["paper"]
@@ -888,6 +963,8 @@ def report_text(res: dict[str, Any], figures: list[str]) -> str:
     )
     w(_table("coverage_vs_paper", res["coverage_vs_paper"]))
     w("\n" + _coverage_ranking(res["fig6"], res["coverage_vs_paper"]))
+    if res["bound"]:
+        w(_bound_section(res))
 
     # ---------------------------------------------------------------- sensitivity
     sens = res["sensitivity"]

@@ -170,21 +170,23 @@ def coverage_table(df: pd.DataFrame) -> pd.DataFrame:
     return out.drop(columns=["censored_ci"]).rename(columns={"censored": "censored_fraction"})
 
 
-def coverage_vs_paper(df: pd.DataFrame, ours: tuple[str, ...]) -> pd.DataFrame:
-    """Paired (same seed) coverage difference of each of ``ours`` minus the paper's policy."""
+def coverage_vs(df: pd.DataFrame, ours: tuple[str, ...], ref: str = "paper") -> pd.DataFrame:
+    """Paired (same seed) coverage difference of each of ``ours`` minus ``ref``, per |M|."""
     d = df.assign(n_mbs=df["param"].astype(int))
     wide = d.pivot_table(index=["n_mbs", "seed"], columns="policy", values="coverage_units")
     rows = []
     for policy in ours:
-        diff = (wide[policy] - wide["paper"]).rename("diff").reset_index()
+        pair = wide[[policy, ref]].dropna()
+        diff = (pair[policy] - pair[ref]).rename("diff").reset_index()
         g = diff.groupby("n_mbs")["diff"]
         rows.append(
             pd.DataFrame(
                 {
                     "policy": policy,
+                    "vs": ref,
                     "n_mbs": g.mean().index,
-                    "paper_units": wide["paper"].groupby("n_mbs").mean().to_numpy(),
-                    "policy_units": wide[policy].groupby("n_mbs").mean().to_numpy(),
+                    "ref_units": pair[ref].groupby("n_mbs").mean().to_numpy(),
+                    "policy_units": pair[policy].groupby("n_mbs").mean().to_numpy(),
                     "diff_units": g.mean().to_numpy(),
                     "diff_ci": g.agg(ci_half).to_numpy(),
                     "n_seeds": g.size().to_numpy(),
@@ -192,6 +194,87 @@ def coverage_vs_paper(df: pd.DataFrame, ours: tuple[str, ...]) -> pd.DataFrame:
             )
         )
     return pd.concat(rows, ignore_index=True)
+
+
+# --------------------------------------------------------------------------- the bound
+# The lookahead runs' policy labels: stage 2 alone (stage 1 proposed), both stages.
+LOOKAHEAD_LABELS = {"stage2": "lookahead", "both": "lookahead-both"}
+TARGET_PCT = 95.0  # issue 13's goal: the best policy within 5 % of the bound at every |M|
+
+
+def lookahead_runs(df: pd.DataFrame) -> pd.DataFrame:
+    """The lookahead runs, labelled by variant, beside the Fig. 6 runs of the same seeds."""
+    la = df[df["experiment"] == "lookahead"]
+    la = la.assign(policy=la["variant"].map(LOOKAHEAD_LABELS))
+    seeds = set(la["seed"])
+    f6 = df[(df["experiment"] == "fig6") & df["seed"].isin(seeds)]
+    keep = ["policy", "param", "seed", "coverage_units", "coverage_censored"]
+    return pd.concat([f6[keep], la[keep]], ignore_index=True)
+
+
+def bound_table(df: pd.DataFrame) -> pd.DataFrame:
+    """Coverage-time as % of the bound of its (|M|, seed), per (policy, |M|): mean, CI, min.
+
+    Every Fig. 6 policy on the bound's seeds, and the lookahead runs; ``best`` marks the
+    policy with the highest mean at each |M|.
+    """
+    b = df[df["experiment"] == "bound"]
+    if b.empty:
+        return pd.DataFrame()
+    bounds = b.drop_duplicates(["param", "seed"]).set_index(["param", "seed"])
+    runs = lookahead_runs(df).join(
+        bounds[["bound_units", "intake_bound_units", "bound_censored"]],
+        on=["param", "seed"],
+        how="inner",
+    )
+    runs = runs.assign(
+        n_mbs=runs["param"].astype(int),
+        pct=100.0 * runs["coverage_units"] / runs["bound_units"],
+    )
+    out = _over_seeds(runs, ["policy", "n_mbs"], ["pct", "bound_units", "intake_bound_units"])
+    out["min_pct"] = runs.groupby(["policy", "n_mbs"], sort=False)["pct"].min().to_numpy()
+    out = out.drop(columns=["bound_units_ci", "intake_bound_units_ci"])
+    out["best"] = out["pct"] == out.groupby("n_mbs")["pct"].transform("max")
+    return out.sort_values(["n_mbs", "pct"], ascending=[True, False]).reset_index(drop=True)
+
+
+def lookahead_vs(df: pd.DataFrame) -> pd.DataFrame:
+    """Each lookahead variant minus max-lifetime and minus paper, paired by seed, per |M|,
+    and over the whole grid (|M| = 0: every (|M|, seed) pair counted once)."""
+    runs = lookahead_runs(df)
+    if runs.empty or not (runs["policy"].isin(LOOKAHEAD_LABELS.values())).any():
+        return pd.DataFrame()
+    ours = tuple(p for p in LOOKAHEAD_LABELS.values() if p in set(runs["policy"]))
+    pooled = runs.assign(seed=runs["param"].astype(int) * 100_000 + runs["seed"], param=0)
+    refs = ("max-lifetime", "paper")
+    rows = [coverage_vs(frame, ours, ref) for ref in refs for frame in (runs, pooled)]
+    return pd.concat(rows, ignore_index=True)
+
+
+def solve_times(df: pd.DataFrame) -> pd.DataFrame:
+    """Wall-clock time per lookahead decision, per variant: median, p95, max; fallbacks."""
+    la = df[df["experiment"] == "lookahead"]
+    rows = []
+    for variant, g in la.groupby("variant", sort=False):
+        t = np.concatenate([np.asarray(v, dtype=float) for v in g["decision_s"]])
+        big = g[g["param"] == g["param"].max()]
+        t_big = np.concatenate([np.asarray(v, dtype=float) for v in big["decision_s"]])
+        rows.append(
+            {
+                "policy": LOOKAHEAD_LABELS[variant],
+                "decisions": int(g["decisions"].sum()),
+                "fallbacks": int(g["fallbacks"].sum()),
+                "median_s": float(np.median(t)) if t.size else float("nan"),
+                "p95_s": float(np.percentile(t, 95)) if t.size else float("nan"),
+                "max_s": float(t.max(initial=0.0)),
+                "max_largest_s": float(t_big.max(initial=0.0)),
+                "largest_n_mbs": int(g["param"].max()),
+                "time_limit_s": float(g["time_limit_s"].max()),
+                "lookahead_units": int(g["lookahead_units"].iloc[0]),
+                "n_runs": len(g),
+            }
+        )
+    return pd.DataFrame(rows)
 
 
 # --------------------------------------------------------------------------- Fig. 7
@@ -550,6 +633,9 @@ class Tables:
     fig5: pd.DataFrame
     fig6: pd.DataFrame
     coverage_vs_paper: pd.DataFrame
+    bound: pd.DataFrame  # coverage-time as % of the bound, per policy and |M|
+    lookahead_vs: pd.DataFrame  # lookahead minus max-lifetime / paper, paired by seed
+    lookahead_solve: pd.DataFrame  # time per lookahead decision, fallbacks
     fig7: pd.DataFrame
     queue: pd.DataFrame
     vtradeoff: pd.DataFrame
@@ -645,7 +731,10 @@ def build_tables(df: pd.DataFrame) -> Tables:
         fig4=sorted_curves(s1[main["s1"]]),
         fig5=sorted_curves(s2[main["s2"]]),
         fig6=coverage_table(cov),
-        coverage_vs_paper=coverage_vs_paper(cov, ("max-energy", "max-lifetime")),
+        coverage_vs_paper=coverage_vs(cov, ("max-energy", "max-lifetime")),
+        bound=bound_table(df),
+        lookahead_vs=lookahead_vs(df),
+        lookahead_solve=solve_times(df),
         fig7=queue_curves(qrec[qrec["experiment"] == "fig7"]),
         queue=q[q["experiment"] == "fig7"].reset_index(drop=True),
         vtradeoff=v_tradeoff(df[exp == "vtradeoff"]),
