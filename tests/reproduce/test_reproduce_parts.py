@@ -10,16 +10,19 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
+from uavcharge.engine import simulate
 from uavcharge.reproduce import ReproduceError, register, reproduce
 from uavcharge.reproduce.experiments import (
     GREEDY_STAGE1,
     GREEDY_STAGE2,
+    lookahead_run,
     plan,
     required_policies,
     tasks,
 )
 from uavcharge.reproduce.runner import run_tasks
 from uavcharge.reproduce.tables import backlog_growth, ci_half, stable_after
+from uavcharge.scenario import Scenario
 
 
 def test_plan_expands_every_policy_variant_and_seed() -> None:
@@ -44,6 +47,20 @@ def test_readings_share_the_main_runs_and_add_only_the_new_readings() -> None:
     }
     # stage 1: 4 readings x 2 fleets, stage 2: 6 x 2 fleets, Fig. 6: 6 x 4 |M|; 10 seeds each
     assert len(new) == (4 * 2 + 6 * 2 + 6 * 4) * 10
+
+
+def test_a_lookahead_run_stops_at_its_first_drop_with_the_full_runs_coverage() -> None:
+    """The bound section runs lookahead only until the first MBS drop: the coverage-time is
+    that of the whole run, and one time is kept per lookahead decision."""
+    sc = Scenario.preset("tiny").with_overrides(
+        {"timing.horizon_s": 1800.0, "policy.stage2": "lookahead"}
+    )
+    rec = lookahead_run(sc, 1)
+    full = simulate(sc, 1)
+    assert not full.coverage_censored
+    assert rec["coverage_units"] * sc.unit_time_s == full.coverage_time_s
+    assert rec["decisions"] == rec["decision_s"].size < sc.n_units  # stage 2 only, cut short
+    assert rec["fallbacks"] == 0
 
 
 def test_plan_needs_the_paper_policies() -> None:

@@ -26,6 +26,7 @@ FIGURES = (
     "fig7_v_tradeoff",
     "ledger_energy",
     "coverage_vs_paper",
+    "bound_pct",
 )
 
 
@@ -123,6 +124,31 @@ def test_figure_csvs_hold_the_table_numbers(quick) -> None:
         curve = f4[sel & (f4["policy"] == r["policy"])]["residual_pct"]
         # the mean over ranks of the mean sorted curve is the table's mean
         assert curve.mean() == pytest.approx(r["mean_pct"], abs=1e-4)
+
+
+def test_no_policy_outlasts_the_bound_and_every_lookahead_decision_is_timed(quick) -> None:
+    """The bound section: every policy's coverage-time is at most its (|M|, seed)'s bound, each
+    run is divided by its own bound, and every lookahead decision was timed and planned."""
+    out, res = quick
+    rows = res["bound"]
+    assert {r["n_mbs"] for r in rows} == {1, 5}
+    assert {"lookahead", "lookahead-both", "paper", "max-lifetime"} <= {r["policy"] for r in rows}
+    assert all(0.0 < r["min_pct"] <= r["pct"] <= 100.0 + 1e-9 for r in rows)
+    f6 = {(r["policy"], r["n_mbs"]): r["coverage_units"] for r in res["fig6"]}
+    for r in rows:  # one seed: the percentage is the run's coverage over its bound
+        if r["policy"] in {p for p, _ in f6} and r["n_seeds"] == 1:
+            bound = r["bound_units"]
+            assert 100.0 * f6[(r["policy"], r["n_mbs"])] / bound == pytest.approx(r["pct"])
+    for s in res["lookahead_solve"]:
+        assert s["decisions"] > 0 and s["fallbacks"] == 0
+        assert 0.0 < s["median_s"] <= s["p95_s"] <= s["max_s"] <= s["time_limit_s"]
+    pairs = [r for r in res["lookahead_vs"] if r["n_mbs"] > 0]
+    assert {(r["policy"], r["vs"]) for r in pairs} == {
+        (p, v) for p in ("lookahead", "lookahead-both") for v in ("max-lifetime", "paper")
+    }
+    for r in pairs:
+        assert r["diff_units"] == pytest.approx(r["policy_units"] - r["ref_units"])
+    assert (out / "bound_pct.csv").stat().st_size > 0
 
 
 def test_the_ledger_balances_for_every_policy(quick) -> None:
