@@ -455,6 +455,9 @@ _SKIP = (
 )
 
 
+_INTEGER_FIELDS = ("traffic.packet_bits", "policy.lookahead_units")
+
+
 @st.composite
 def extreme_scenarios(draw) -> Scenario:
     """Small fleets and short runs, every other bounded number at random at an end of its
@@ -471,7 +474,7 @@ def extreme_scenarios(draw) -> Scenario:
             over[name] = hi
         elif choice == "inside":
             over[name] = draw(st.floats(low, hi))
-        if isinstance(over.get(name), float) and name == "traffic.packet_bits":
+        if isinstance(over.get(name), float) and name in _INTEGER_FIELDS:
             over[name] = max(1, int(over[name]))
     slot = draw(st.sampled_from([1e-3, 1.0, 3600.0]))
     phases = (draw(st.integers(1, 20)) * slot, draw(st.integers(1, 20)) * slot)
