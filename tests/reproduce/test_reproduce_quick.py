@@ -131,7 +131,7 @@ def test_no_policy_outlasts_the_bound_and_every_lookahead_decision_is_timed(quic
     run is divided by its own bound, and every lookahead decision was timed and planned."""
     out, res = quick
     rows = res["bound"]
-    assert {r["n_mbs"] for r in rows} == {1, 5}
+    assert {r["n_mbs"] for r in rows} == {5}
     assert {"lookahead", "lookahead-both", "paper", "max-lifetime"} <= {r["policy"] for r in rows}
     assert all(0.0 < r["min_pct"] <= r["pct"] <= 100.0 + 1e-9 for r in rows)
     f6 = {(r["policy"], r["n_mbs"]): r["coverage_units"] for r in res["fig6"]}

@@ -105,7 +105,7 @@ def reproduce(
     from uavcharge import __version__
     from uavcharge.reproduce.figures import write_figures
     from uavcharge.reproduce.report import results_dict, write_report, write_results
-    from uavcharge.reproduce.tables import build_tables, energy_budget
+    from uavcharge.reproduce.tables import BOUND_EXPERIMENTS, build_tables, energy_budget
     from uavcharge.scenario import Scenario
 
     seeds = (QUICK_SEEDS if quick else DEFAULT_SEEDS) if seeds is None else seeds
@@ -135,6 +135,9 @@ def reproduce(
     records = run_tasks(todo, workers=workers, progress=progress, plugins=tuple(plugins))
     df = pd.DataFrame(records)
     t = build_tables(df)
+    run_s: dict[tuple, tuple[str, float]] = {}  # each distinct run once: its wall-clock time
+    for task, rec in zip(todo, records, strict=True):
+        run_s.setdefault(task.run_key, (task.experiment, float(rec.get("elapsed_s", 0.0))))
 
     sc = Scenario.preset("paper")
     if quick:
@@ -152,6 +155,8 @@ def reproduce(
         "runs": len(todo),
         "unique_runs": len({task.run_key for task in todo}),
         "elapsed_s": time.perf_counter() - started,
+        "all_runs_s": sum(s for _, s in run_s.values()),
+        "bound_section_s": sum(s for e, s in run_s.values() if e in BOUND_EXPERIMENTS),
         "horizon_min": sc.timing.horizon_s / 60.0,
         "n_units": sc.n_units,
         "unit_time_s": sc.unit_time_s,

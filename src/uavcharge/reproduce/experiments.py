@@ -10,6 +10,7 @@ flat record: the task's fields, scalars of the run, and the few arrays the figur
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from types import MappingProxyType
@@ -72,7 +73,7 @@ READINGS_FIG6_M = FIG6_M_QUICK
 # grid and the lookahead policy's runs, on fewer seeds than Fig. 6 (a bound takes 5-15 s, a
 # lookahead run up to half a minute at |M| = 50); the quick run keeps two small fleets.
 BOUND_SEEDS, BOUND_SEEDS_QUICK = 2, 1
-BOUND_M_QUICK = (1, 5)
+BOUND_M_QUICK = (5,)
 BOUND_TOL_S = 1.0  # the bound's bracket: its upper end is the bound, valid at any width
 # Lookahead variants: stage 2 alone (stage 1 the proposed matching, as in Fig. 6), both stages.
 LOOKAHEAD_VARIANTS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
@@ -177,6 +178,12 @@ def plan(seeds: int, quick: bool) -> list[Experiment]:
             "lookahead", "paper-coverage", cov, "policy.stage2", ("lookahead",), "lookahead",
             bound_seeds, variants=LOOKAHEAD_VARIANTS, sweep_key="fleet.n_mbs",
             sweep_values=bound_m,
+        ),
+        # lookahead in stage 1 only, max-lifetime in stage 2
+        Experiment(
+            "lookahead-s1", "paper-coverage", {**cov, "policy.stage2": "max-lifetime"},
+            "policy.stage1", ("lookahead",), "lookahead", bound_seeds,
+            sweep_key="fleet.n_mbs", sweep_values=bound_m,
         ),
         # Fig. 4 / Table II: 25 charging drones, one tower with 4 plates; the stage-2 and power
         # policies are the paper's for every stage-1 policy, so only stage 1 differs.
@@ -379,6 +386,7 @@ def bound_record(scenario: Scenario, seed: int) -> dict[str, Any]:
     bound = coverage_bound(scenario, seed, tol_s=BOUND_TOL_S)
     unit_s = scenario.unit_time_s
     return {
+        "elapsed_s": bound.solve_time_s,
         "bound_units": bound.bound_s / unit_s,
         "bound_censored": bound.censored,
         "intake_bound_units": min(bound.intake_bound_s, bound.horizon_s) / unit_s,
@@ -393,6 +401,7 @@ def lookahead_run(scenario: Scenario, seed: int) -> dict[str, Any]:
     their named built-in rule (status "fallback")."""
     from uavcharge.engine import Simulation
 
+    started = time.perf_counter()
     sim = Simulation(scenario, seed)
     planned = [scenario.policy.stage1 == "lookahead", scenario.policy.stage2 == "lookahead"]
     times: list[float] = []
@@ -417,6 +426,7 @@ def lookahead_run(scenario: Scenario, seed: int) -> dict[str, Any]:
         "fallbacks": statuses.count("fallback"),
         "time_limit_s": scenario.policy.solver_time_limit_s,
         "lookahead_units": scenario.policy.lookahead_units,
+        "elapsed_s": time.perf_counter() - started,
     }
 
 

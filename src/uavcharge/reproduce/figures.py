@@ -37,6 +37,7 @@ LABELS = {
     "max-lifetime": "Max-lifetime (ours)",
     "lookahead": "Lookahead, stage 2 (ours)",
     "lookahead-both": "Lookahead, stages 1+2 (ours)",
+    "lookahead-s1": "Lookahead stage 1 + max-lifetime (ours)",
     "dpp": "DPP (eq. 25)",
     "max-pa": "Max PA",
     "min-pa": "min PA",
@@ -52,6 +53,7 @@ STYLE = {
     "max-lifetime": ("#ff7f0e", "P"),
     "lookahead": ("#000000", "*"),
     "lookahead-both": ("#8c564b", "X"),
+    "lookahead-s1": ("#e377c2", "h"),
     "dpp": ("#1f77b4", None),
     "max-pa": ("#d62728", None),
     "min-pa": ("#2ca02c", None),
@@ -281,20 +283,24 @@ def coverage_vs_paper(t: Tables, out_dir: Path) -> list[Path]:
 
 
 def bound_pct(t: Tables, out_dir: Path) -> list[Path]:
-    """Coverage-time as % of each (|M|, seed)'s bound, per policy; below, the bound itself."""
+    """Coverage-time as % of each (|M|, seed)'s bound, per policy (mean over the seeds; the
+    intervals of a few seeds are in the table, too wide to draw); below, the bound itself."""
     d = t.bound
     if d.empty:
         return []
     fig, (ax, ax_b) = plt.subplots(
-        2, 1, figsize=(COLUMN_IN, 4.2), sharex=True, gridspec_kw={"height_ratios": [3, 1.2]}
+        2, 1, figsize=(COLUMN_IN, 4.4), sharex=True, gridspec_kw={"height_ratios": [3, 1.1]}
     )
     for policy, g in d.sort_values("n_mbs").groupby("policy", sort=False):
-        y, h = g["pct"], g["pct_ci"].fillna(0.0)
-        lw = 1.8 if policy.startswith("lookahead") else 1.0
-        _line(ax, g["n_mbs"], y, policy, y - h, y + h, lw=lw)
+        ours = policy.startswith("lookahead")
+        _line(ax, g["n_mbs"], g["pct"], policy, lw=1.8 if ours else 0.9, zorder=3 if ours else 2)
     ax.axhline(TARGET_PCT, color="k", lw=0.8, ls="--")
-    ax.text(1, TARGET_PCT + 0.3, f"{TARGET_PCT:g} %", fontsize=6, va="bottom")
+    ax.annotate(
+        f"{TARGET_PCT:g} %", (1.0, TARGET_PCT), xycoords=("axes fraction", "data"),
+        xytext=(-2, 2), textcoords="offset points", ha="right", va="bottom", fontsize=6,
+    )  # fmt: skip
     ax.set_xscale("log")
+    ax.set_ylim(max(0.0, float(d["pct"].min()) - 3.0), 101.0)
     ax.set_ylabel("coverage-time [% of the bound]")
     ax.legend(loc="lower left", ncol=2, fontsize=5.5)
     one = d.drop_duplicates("n_mbs").sort_values("n_mbs")
@@ -303,7 +309,10 @@ def bound_pct(t: Tables, out_dir: Path) -> list[Path]:
     ax_b.set_ylabel("bound [u]")
     ax_b.legend(loc="upper right", fontsize=6)
     ax_b.set_xlabel("number of MBS drones |M| (|C| = 25, n$_i^m$ = 1)")
-    ax_b.set_xticks(sorted(one["n_mbs"]), [str(m) for m in sorted(one["n_mbs"])])
+    ticks = [m for m in (1, 2, 3, 5, 10, 20, 30, 50) if m in set(one["n_mbs"])] or list(
+        one["n_mbs"]
+    )
+    ax_b.set_xticks(ticks, [str(m) for m in ticks])
     ax_b.minorticks_off()
     fig.tight_layout()
     return _save(fig, d, out_dir, "bound_pct")

@@ -708,23 +708,35 @@ def _bound_section(res: dict[str, Any]) -> str:
     m, rows = res["meta"], res["bound"]
     seeds = max(r["n_seeds"] for r in rows)
     solve = res["lookahead_solve"]
+    horizon = solve[0]["lookahead_units"] if solve else "?"
+    share = m.get("bound_section_s", 0.0) / max(m.get("all_runs_s", 0.0), 1e-9)
+    pooled = {(r["policy"], r["vs"]): r for r in res["lookahead_vs"] if r["n_mbs"] == 0}
+    pairs = "; ".join(
+        f"{LABELS.get(p, p)} − {v}: {r['diff_units']:+.2f} ± {r['diff_ci']:.2f} u "
+        f"({r['n_seeds']} pairs)"
+        for (p, v), r in pooled.items()
+        if r["diff_ci"] is not None
+    )
     lines = [
         "\n### 5.1 How far from the best possible: coverage-time against the bound\n",
         f"For each (|M|, seed) of the Fig. 6 grid on seeds 0-{seeds - 1} ({seeds} of the "
-        f"{m['seeds']} seeds, to keep the run short: a bound takes 5-15 s and a lookahead run "
-        "up to a minute), `uavcharge.bounds.coverage_bound` gives an upper bound on the "
-        "coverage-time of *any* policy the engine can run (docs/bounds.md); each run's "
-        "coverage-time is divided by the bound of its own (|M|, seed). `lookahead` plans "
-        f"{solve[0]['lookahead_units'] if solve else '?'} unit times ahead on the bound's "
-        "relaxation and carries out the first (docs/policies.md); `lookahead-both` plans stage 1 "
-        "too. The lower panel: the bound and the closed-form intake bound (the weakest MBS "
-        "drone at the receive cap over every u^m), mean over the seeds.\n",
+        f"{m['seeds']} seeds, to keep the run short), `uavcharge.bounds.coverage_bound` gives an "
+        "upper bound on the coverage-time of *any* policy the engine can run (docs/bounds.md); "
+        "each run's coverage-time is divided by the bound of its own (|M|, seed). The "
+        f"`lookahead` policy plans H = {horizon} unit times ahead on the bound's relaxation "
+        "and carries out the first (docs/policies.md), in three uses: stage 2 with the "
+        "proposed stage 1 (`lookahead`), both stages (`lookahead-both`), and stage 1 with "
+        "`max-lifetime` in stage 2 (`lookahead-s1`); its runs stop at their first MBS drop. "
+        "The lower panel: the bound and the closed-form intake bound (the weakest MBS drone "
+        "at the receive cap over every u^m), mean over the seeds. The bounds and the lookahead "
+        f"runs took {m.get('bound_section_s', 0.0):.0f} s of the {m.get('all_runs_s', 0.0):.0f} s "
+        f"that all runs of this reproduction took, summed over the runs ({100 * share:.0f} %).\n",
         "![coverage-time as % of the bound](bound_pct.png)\n",
         _bound_verdict(rows),
         _table("bound", rows),
         "\nLookahead minus `max-lifetime` and minus `paper` (stage 1 proposed, DPP, as in "
         "Fig. 6), coverage-time in unit times paired by seed; |M| = 0 is the whole grid, every "
-        "(|M|, seed) one pair.\n",
+        f"(|M|, seed) one pair. Over the whole grid: {pairs}.\n",
         _table("lookahead_vs", res["lookahead_vs"]),
         "\nWall-clock time per lookahead decision (model build, HiGHS, rounding, "
         "verification), over every decision of these runs; a decision whose LP fails or "

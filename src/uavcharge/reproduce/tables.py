@@ -197,15 +197,27 @@ def coverage_vs(df: pd.DataFrame, ours: tuple[str, ...], ref: str = "paper") -> 
 
 
 # --------------------------------------------------------------------------- the bound
-# The lookahead runs' policy labels: stage 2 alone (stage 1 proposed), both stages.
-LOOKAHEAD_LABELS = {"stage2": "lookahead", "both": "lookahead-both"}
+# The lookahead runs' policy labels, by (experiment, variant): stage 2 alone (stage 1
+# proposed), both stages, stage 1 alone (stage 2 max-lifetime).
+LOOKAHEAD_LABELS = {
+    ("lookahead", "stage2"): "lookahead",
+    ("lookahead", "both"): "lookahead-both",
+    ("lookahead-s1", "table-i"): "lookahead-s1",
+}
+BOUND_EXPERIMENTS = ("bound", "lookahead", "lookahead-s1")
 TARGET_PCT = 95.0  # issue 13's goal: the best policy within 5 % of the bound at every |M|
+
+
+def _lookahead_records(df: pd.DataFrame) -> pd.DataFrame:
+    """The records of the lookahead runs with their policy label."""
+    la = df[df["experiment"].isin(["lookahead", "lookahead-s1"])]
+    keys = list(zip(la["experiment"], la["variant"], strict=True))
+    return la.assign(policy=[LOOKAHEAD_LABELS[k] for k in keys])
 
 
 def lookahead_runs(df: pd.DataFrame) -> pd.DataFrame:
     """The lookahead runs, labelled by variant, beside the Fig. 6 runs of the same seeds."""
-    la = df[df["experiment"] == "lookahead"]
-    la = la.assign(policy=la["variant"].map(LOOKAHEAD_LABELS))
+    la = _lookahead_records(df)
     seeds = set(la["seed"])
     f6 = df[(df["experiment"] == "fig6") & df["seed"].isin(seeds)]
     keep = ["policy", "param", "seed", "coverage_units", "coverage_censored"]
@@ -242,9 +254,9 @@ def lookahead_vs(df: pd.DataFrame) -> pd.DataFrame:
     """Each lookahead variant minus max-lifetime and minus paper, paired by seed, per |M|,
     and over the whole grid (|M| = 0: every (|M|, seed) pair counted once)."""
     runs = lookahead_runs(df)
-    if runs.empty or not (runs["policy"].isin(LOOKAHEAD_LABELS.values())).any():
-        return pd.DataFrame()
     ours = tuple(p for p in LOOKAHEAD_LABELS.values() if p in set(runs["policy"]))
+    if not ours:
+        return pd.DataFrame()
     pooled = runs.assign(seed=runs["param"].astype(int) * 100_000 + runs["seed"], param=0)
     refs = ("max-lifetime", "paper")
     rows = [coverage_vs(frame, ours, ref) for ref in refs for frame in (runs, pooled)]
@@ -253,15 +265,15 @@ def lookahead_vs(df: pd.DataFrame) -> pd.DataFrame:
 
 def solve_times(df: pd.DataFrame) -> pd.DataFrame:
     """Wall-clock time per lookahead decision, per variant: median, p95, max; fallbacks."""
-    la = df[df["experiment"] == "lookahead"]
+    la = _lookahead_records(df)
     rows = []
-    for variant, g in la.groupby("variant", sort=False):
+    for policy, g in la.groupby("policy", sort=False):
         t = np.concatenate([np.asarray(v, dtype=float) for v in g["decision_s"]])
         big = g[g["param"] == g["param"].max()]
         t_big = np.concatenate([np.asarray(v, dtype=float) for v in big["decision_s"]])
         rows.append(
             {
-                "policy": LOOKAHEAD_LABELS[variant],
+                "policy": policy,
                 "decisions": int(g["decisions"].sum()),
                 "fallbacks": int(g["fallbacks"].sum()),
                 "median_s": float(np.median(t)) if t.size else float("nan"),
@@ -272,6 +284,7 @@ def solve_times(df: pd.DataFrame) -> pd.DataFrame:
                 "time_limit_s": float(g["time_limit_s"].max()),
                 "lookahead_units": int(g["lookahead_units"].iloc[0]),
                 "n_runs": len(g),
+                "run_s": float(g["elapsed_s"].sum()),
             }
         )
     return pd.DataFrame(rows)
