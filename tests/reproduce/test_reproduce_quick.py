@@ -132,7 +132,7 @@ def test_no_policy_outlasts_the_bound_and_every_lookahead_decision_is_timed(quic
     out, res = quick
     rows = res["bound"]
     assert {r["n_mbs"] for r in rows} == {5}
-    assert {"lookahead", "lookahead-both", "paper", "max-lifetime"} <= {r["policy"] for r in rows}
+    assert {"lookahead", "lookahead-s1", "paper", "max-lifetime"} <= {r["policy"] for r in rows}
     assert all(0.0 < r["min_pct"] <= r["pct"] <= 100.0 + 1e-9 for r in rows)
     f6 = {(r["policy"], r["n_mbs"]): r["coverage_units"] for r in res["fig6"]}
     for r in rows:  # one seed: the percentage is the run's coverage over its bound
@@ -144,7 +144,7 @@ def test_no_policy_outlasts_the_bound_and_every_lookahead_decision_is_timed(quic
         assert 0.0 < s["median_s"] <= s["p95_s"] <= s["max_s"] <= s["time_limit_s"]
     pairs = [r for r in res["lookahead_vs"] if r["n_mbs"] > 0]
     assert {(r["policy"], r["vs"]) for r in pairs} == {
-        (p, v) for p in ("lookahead", "lookahead-both") for v in ("max-lifetime", "paper")
+        (p, v) for p in ("lookahead", "lookahead-s1") for v in ("max-lifetime", "paper")
     }
     for r in pairs:
         assert r["diff_units"] == pytest.approx(r["policy_units"] - r["ref_units"])

@@ -69,16 +69,13 @@ SENSITIVITY_SEEDS = 10  # at most this many seeds per sensitivity variant
 READING_SEEDS = 10
 READINGS_FIG6_M = FIG6_M_QUICK
 
-# The bound section (issue 13): the coverage-time bound of every (|M|, seed) of the Fig. 6
-# grid and the lookahead policy's runs, on fewer seeds than Fig. 6 (a bound takes 5-15 s, a
-# lookahead run up to half a minute at |M| = 50); the quick run keeps two small fleets.
-BOUND_SEEDS, BOUND_SEEDS_QUICK = 2, 1
+# The bound section (issue 13): the coverage-time bound of every |M| of the Fig. 6 grid and
+# the lookahead policy's runs, on fewer seeds than Fig. 6 (a bound takes 15-90 s, a lookahead
+# run in stage 2 up to 25 s at |M| = 50: 9 s a unit time); the quick run keeps |M| = 5.
+BOUND_SEEDS, BOUND_SEEDS_QUICK = 1, 1
+LOOKAHEAD_S1_SEEDS = 2  # lookahead in stage 1 alone is cheap (0.07 s a decision)
 BOUND_M_QUICK = (5,)
 BOUND_TOL_S = 1.0  # the bound's bracket: its upper end is the bound, valid at any width
-# Lookahead variants: stage 2 alone (stage 1 the proposed matching, as in Fig. 6), both stages.
-LOOKAHEAD_VARIANTS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
-    {"stage2": {}, "both": {"policy.stage1": "lookahead"}}
-)
 
 STAGE1_POLICIES = ("proposed", "random", "greedy-worst", "greedy-best")
 STAGE2_POLICIES = ("paper", "greedy-best", "greedy-worst", "max-energy", "max-lifetime", "random")
@@ -176,13 +173,13 @@ def plan(seeds: int, quick: bool) -> list[Experiment]:
         ),
         Experiment(
             "lookahead", "paper-coverage", cov, "policy.stage2", ("lookahead",), "lookahead",
-            bound_seeds, variants=LOOKAHEAD_VARIANTS, sweep_key="fleet.n_mbs",
-            sweep_values=bound_m,
+            bound_seeds, sweep_key="fleet.n_mbs", sweep_values=bound_m,
         ),
-        # lookahead in stage 1 only, max-lifetime in stage 2
+        # lookahead in stage 1, max-lifetime in stage 2
         Experiment(
             "lookahead-s1", "paper-coverage", {**cov, "policy.stage2": "max-lifetime"},
-            "policy.stage1", ("lookahead",), "lookahead", bound_seeds,
+            "policy.stage1", ("lookahead",), "lookahead",
+            BOUND_SEEDS_QUICK if quick else min(seeds, LOOKAHEAD_S1_SEEDS),
             sweep_key="fleet.n_mbs", sweep_values=bound_m,
         ),
         # Fig. 4 / Table II: 25 charging drones, one tower with 4 plates; the stage-2 and power

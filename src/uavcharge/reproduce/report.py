@@ -703,11 +703,23 @@ def _bound_verdict(rows: list[dict]) -> str:
     )
 
 
+def _seeds(n: int) -> str:
+    return "seed 0" if n == 1 else f"seeds 0-{n - 1}"
+
+
 def _bound_section(res: dict[str, Any]) -> str:
     """§5.1: every policy against the bound; lookahead against max-lifetime and paper."""
     m, rows = res["meta"], res["bound"]
     seeds = max(r["n_seeds"] for r in rows)
     solve = res["lookahead_solve"]
+    s1_seeds = max(
+        (
+            r["n_seeds"]
+            for r in res["lookahead_vs"]
+            if r["n_mbs"] > 0 and r["policy"] == "lookahead-s1"
+        ),
+        default=0,
+    )
     horizon = solve[0]["lookahead_units"] if solve else "?"
     share = m.get("bound_section_s", 0.0) / max(m.get("all_runs_s", 0.0), 1e-9)
     pooled = {(r["policy"], r["vs"]): r for r in res["lookahead_vs"] if r["n_mbs"] == 0}
@@ -719,14 +731,17 @@ def _bound_section(res: dict[str, Any]) -> str:
     )
     lines = [
         "\n### 5.1 How far from the best possible: coverage-time against the bound\n",
-        f"For each (|M|, seed) of the Fig. 6 grid on seeds 0-{seeds - 1} ({seeds} of the "
-        f"{m['seeds']} seeds, to keep the run short), `uavcharge.bounds.coverage_bound` gives an "
+        f"For each |M| of the Fig. 6 grid on {_seeds(seeds)} of its {m['seeds']} (to keep the "
+        "run short), `uavcharge.bounds.coverage_bound` gives an "
         "upper bound on the coverage-time of *any* policy the engine can run (docs/bounds.md); "
         "each run's coverage-time is divided by the bound of its own (|M|, seed). The "
         f"`lookahead` policy plans H = {horizon} unit times ahead on the bound's relaxation "
-        "and carries out the first (docs/policies.md), in three uses: stage 2 with the "
-        "proposed stage 1 (`lookahead`), both stages (`lookahead-both`), and stage 1 with "
-        "`max-lifetime` in stage 2 (`lookahead-s1`); its runs stop at their first MBS drop. "
+        "and carries out the first (docs/policies.md), in two uses: stage 2 with the "
+        f"proposed stage 1 (`lookahead`, {_seeds(seeds)}), and stage 1 with `max-lifetime` in "
+        f"stage 2 (`lookahead-s1`, {_seeds(s1_seeds)}); its runs stop at their first MBS drop. "
+        'Both stages planned (`policy.stage1 = policy.stage2 = "lookahead"`) reached '
+        "less than `lookahead-s1` at 12 of 13 |M| when measured (docs/bounds.md §10) and is "
+        "not rerun here. "
         "The lower panel: the bound and the closed-form intake bound (the weakest MBS drone "
         "at the receive cap over every u^m), mean over the seeds. The bounds and the lookahead "
         f"runs took {m.get('bound_section_s', 0.0):.0f} s of the {m.get('all_runs_s', 0.0):.0f} s "

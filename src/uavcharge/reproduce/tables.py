@@ -197,22 +197,17 @@ def coverage_vs(df: pd.DataFrame, ours: tuple[str, ...], ref: str = "paper") -> 
 
 
 # --------------------------------------------------------------------------- the bound
-# The lookahead runs' policy labels, by (experiment, variant): stage 2 alone (stage 1
-# proposed), both stages, stage 1 alone (stage 2 max-lifetime).
-LOOKAHEAD_LABELS = {
-    ("lookahead", "stage2"): "lookahead",
-    ("lookahead", "both"): "lookahead-both",
-    ("lookahead-s1", "table-i"): "lookahead-s1",
-}
+# The lookahead runs' policy labels, by experiment: stage 2 (stage 1 proposed), stage 1
+# (stage 2 max-lifetime).
+LOOKAHEAD_LABELS = {"lookahead": "lookahead", "lookahead-s1": "lookahead-s1"}
 BOUND_EXPERIMENTS = ("bound", "lookahead", "lookahead-s1")
 TARGET_PCT = 95.0  # issue 13's goal: the best policy within 5 % of the bound at every |M|
 
 
 def _lookahead_records(df: pd.DataFrame) -> pd.DataFrame:
     """The records of the lookahead runs with their policy label."""
-    la = df[df["experiment"].isin(["lookahead", "lookahead-s1"])]
-    keys = list(zip(la["experiment"], la["variant"], strict=True))
-    return la.assign(policy=[LOOKAHEAD_LABELS[k] for k in keys])
+    la = df[df["experiment"].isin(list(LOOKAHEAD_LABELS))]
+    return la.assign(policy=la["experiment"].map(LOOKAHEAD_LABELS))
 
 
 def lookahead_runs(df: pd.DataFrame) -> pd.DataFrame:
