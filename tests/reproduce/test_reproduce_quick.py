@@ -134,11 +134,13 @@ def test_no_policy_outlasts_the_bound_and_every_lookahead_decision_is_timed(quic
     assert {r["n_mbs"] for r in rows} == {5}
     assert {"lookahead", "lookahead-s1", "paper", "max-lifetime"} <= {r["policy"] for r in rows}
     assert all(0.0 < r["min_pct"] <= r["pct"] <= 100.0 + 1e-9 for r in rows)
-    f6 = {(r["policy"], r["n_mbs"]): r["coverage_units"] for r in res["fig6"]}
-    for r in rows:  # one seed: the percentage is the run's coverage over its bound
-        if r["policy"] in {p for p, _ in f6} and r["n_seeds"] == 1:
-            bound = r["bound_units"]
-            assert 100.0 * f6[(r["policy"], r["n_mbs"])] / bound == pytest.approx(r["pct"])
+    runs = pd.read_csv(out / "runs.csv")
+    seed0 = runs[(runs["experiment"] == "fig6") & (runs["seed"] == 0)]
+    cov = {(p, int(m)): c for p, m, c in seed0[["policy", "param", "coverage_units"]].values}
+    for r in rows:  # one seed: the percentage is the seed-0 run's coverage over its bound
+        if (r["policy"], r["n_mbs"]) in cov:
+            want = 100.0 * cov[(r["policy"], r["n_mbs"])] / r["bound_units"]
+            assert r["n_seeds"] == 1 and want == pytest.approx(r["pct"])
     for s in res["lookahead_solve"]:
         assert s["decisions"] > 0 and s["fallbacks"] == 0
         assert 0.0 < s["median_s"] <= s["p95_s"] <= s["max_s"] <= s["time_limit_s"]
