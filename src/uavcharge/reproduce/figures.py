@@ -36,7 +36,7 @@ LABELS = {
     "max-energy": "Max-energy (ours)",
     "max-lifetime": "Max-lifetime (ours)",
     "lookahead": "Lookahead, stage 2 (ours)",
-    "lookahead-s1": "Lookahead stage 1 + max-lifetime (ours)",
+    "lookahead-s1": "Lookahead s1 + max-lifetime (ours)",
     "dpp": "DPP (eq. 25)",
     "max-pa": "Max PA",
     "min-pa": "min PA",
@@ -300,7 +300,7 @@ def bound_pct(t: Tables, out_dir: Path) -> list[Path]:
     ax.set_xscale("log")
     ax.set_ylim(max(0.0, float(d["pct"].min()) - 3.0), 101.0)
     ax.set_ylabel("coverage-time [% of the bound]")
-    ax.legend(loc="lower left", ncol=2, fontsize=5.5)
+    ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.01), ncol=2, fontsize=5.5, frameon=False)
     one = d.drop_duplicates("n_mbs").sort_values("n_mbs")
     ax_b.plot(one["n_mbs"], one["bound_units"], color="k", marker=".", label="bound")
     ax_b.plot(one["n_mbs"], one["intake_bound_units"], color="0.5", ls=":", label="intake bound")
