@@ -16,7 +16,7 @@ import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from uavcharge.reproduce.tables import LEDGER_SINKS, Tables
+from uavcharge.reproduce.tables import LEDGER_SINKS, TARGET_PCT, Tables
 
 __all__ = ["LABELS", "write_figures"]
 
@@ -35,6 +35,8 @@ LABELS = {
     },
     "max-energy": "Max-energy (ours)",
     "max-lifetime": "Max-lifetime (ours)",
+    "lookahead": "Lookahead, stage 2 (ours)",
+    "lookahead-s1": "Lookahead s1 + max-lifetime (ours)",
     "dpp": "DPP (eq. 25)",
     "max-pa": "Max PA",
     "min-pa": "min PA",
@@ -48,6 +50,8 @@ STYLE = {
     "greedy-worst": ("#d62728", "v"),
     "max-energy": ("#9467bd", "D"),
     "max-lifetime": ("#ff7f0e", "P"),
+    "lookahead": ("#000000", "*"),
+    "lookahead-s1": ("#e377c2", "h"),
     "dpp": ("#1f77b4", None),
     "max-pa": ("#d62728", None),
     "min-pa": ("#2ca02c", None),
@@ -276,10 +280,48 @@ def coverage_vs_paper(t: Tables, out_dir: Path) -> list[Path]:
     return _save(fig, d, out_dir, "coverage_vs_paper")
 
 
+def bound_pct(t: Tables, out_dir: Path) -> list[Path]:
+    """Coverage-time as % of each (|M|, seed)'s bound, per policy (mean over the seeds; the
+    intervals of a few seeds are in the table, too wide to draw); below, the bound itself."""
+    d = t.bound
+    if d.empty:
+        return []
+    fig, (ax, ax_b) = plt.subplots(
+        2, 1, figsize=(COLUMN_IN, 4.4), sharex=True, gridspec_kw={"height_ratios": [3, 1.1]}
+    )
+    for policy, g in d.sort_values("n_mbs").groupby("policy", sort=False):
+        ours = policy.startswith("lookahead")
+        _line(ax, g["n_mbs"], g["pct"], policy, lw=1.8 if ours else 0.9, zorder=3 if ours else 2)
+    ax.axhline(TARGET_PCT, color="k", lw=0.8, ls="--")
+    ax.annotate(
+        f"{TARGET_PCT:g} %", (1.0, TARGET_PCT), xycoords=("axes fraction", "data"),
+        xytext=(-2, 2), textcoords="offset points", ha="right", va="bottom", fontsize=6,
+    )  # fmt: skip
+    ax.set_xscale("log")
+    ax.set_ylim(max(0.0, float(d["pct"].min()) - 3.0), 101.0)
+    ax.set_ylabel("coverage-time [% of the bound]")
+    ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.01), ncol=2, fontsize=5.5, frameon=False)
+    one = d.drop_duplicates("n_mbs").sort_values("n_mbs")
+    ax_b.plot(one["n_mbs"], one["bound_units"], color="k", marker=".", label="bound")
+    ax_b.plot(one["n_mbs"], one["intake_bound_units"], color="0.5", ls=":", label="intake bound")
+    ax_b.set_ylabel("bound [u]")
+    ax_b.legend(loc="upper right", fontsize=6)
+    ax_b.set_xlabel("number of MBS drones |M| (|C| = 25, n$_i^m$ = 1)")
+    ticks = [m for m in (1, 2, 3, 5, 10, 20, 30, 50) if m in set(one["n_mbs"])] or list(
+        one["n_mbs"]
+    )
+    ax_b.set_xticks(ticks, [str(m) for m in ticks])
+    ax_b.minorticks_off()
+    fig.tight_layout()
+    return _save(fig, d, out_dir, "bound_pct")
+
+
 def write_figures(t: Tables, out_dir: Path) -> list[Path]:
     """Every figure with its CSV; returns the paths written."""
     paths: list[Path] = []
     with plt.rc_context(RC):
-        for make in (fig4, fig5, fig6, fig7, fig7_tradeoff, ledger, coverage_vs_paper):
+        for make in (
+            fig4, fig5, fig6, fig7, fig7_tradeoff, ledger, coverage_vs_paper, bound_pct
+        ):  # fmt: skip
             paths += make(t, out_dir)
     return paths
