@@ -26,8 +26,8 @@ from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any, Literal, TypeVar, get_args
 
-from uavcharge.contract import AnyPolicy
-from uavcharge.matching import STAGE1, STAGE2
+from uavcharge.contract import AnyPolicy, PolicyContext
+from uavcharge.matching import STAGE1, STAGE2, MatchResult
 from uavcharge.power import POWER
 from uavcharge.scenario import Scenario, ScenarioError
 
@@ -84,7 +84,28 @@ class PolicySpec:
         return doc.splitlines()[0] if doc else ""
 
 
-_BUILTIN: dict[Kind, Mapping[str, AnyPolicy]] = {"stage1": STAGE1, "stage2": STAGE2, "power": POWER}
+def _lookahead(kind: Kind) -> AnyPolicy:
+    """The lookahead policy of ``kind``, imported on its first call: it builds on the bound's
+    relaxation (uavcharge.bounds), a layer above this registry."""
+
+    def policy(inst: Any, ctx: PolicyContext) -> MatchResult:  # inst: the stage's instance
+        from uavcharge import lookahead
+
+        return getattr(lookahead, f"lookahead_{kind}")(inst, ctx)
+
+    policy.__name__ = policy.__qualname__ = f"lookahead_{kind}"
+    policy.__doc__ = (
+        f"Rolling horizon: the bound's LP over policy.lookahead_units unit times, unit 0 "
+        f"rounded; {'proposed' if kind == 'stage1' else 'max-lifetime'} where it fails."
+    )
+    return policy
+
+
+_BUILTIN: dict[Kind, Mapping[str, AnyPolicy]] = {
+    "stage1": {**STAGE1, "lookahead": _lookahead("stage1")},
+    "stage2": {**STAGE2, "lookahead": _lookahead("stage2")},
+    "power": POWER,
+}
 _REGISTRY: dict[Kind, dict[str, PolicySpec]] = {
     kind: {name: PolicySpec(kind, name, fn, "uavcharge", True) for name, fn in table.items()}
     for kind, table in _BUILTIN.items()
