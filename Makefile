@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 OUT ?= out
 
-.PHONY: setup system run test lint format bench clean
+.PHONY: setup system run quick docs test lint format bench clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -30,6 +30,10 @@ setup: $(STAMP) system
 run: $(STAMP)
 	$(BIN)/uavcharge reproduce --out $(OUT)/reproduce
 	$(BIN)/uavcharge run --preset paper --out $(OUT)/paper --view --force
+
+# A first look in well under a minute: the experiments of Sec. IV on 2 seeds, short horizons.
+quick: $(STAMP)
+	$(BIN)/uavcharge reproduce --quick --out $(OUT)/quick
 
 test: setup
 	$(BIN)/ruff check .

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -74,6 +75,43 @@ def test_presets_and_policies_list_everything() -> None:
     assert res.exit_code == 0 and "paper" in res.output and "tiny" in res.output
     res = runner.invoke(app, ["policies"])
     assert res.exit_code == 0 and "dpp" in res.output and "random" in res.output
+
+
+@pytest.mark.parametrize("columns", [60, 80, 200])
+def test_presets_fit_the_terminal_and_cut_nothing(monkeypatch, columns: int) -> None:
+    from rich.cells import cell_len
+    from rich.console import Console
+
+    from uavcharge import cli
+    from uavcharge.scenario import PRESETS
+
+    monkeypatch.setenv("COLUMNS", str(columns))
+    monkeypatch.setattr(cli, "out", Console(emoji=False))  # reads COLUMNS as at start-up
+    res = runner.invoke(app, ["presets"])
+    assert res.exit_code == 0, res.output
+    lines = res.output.splitlines()
+    assert max(map(cell_len, lines)) <= columns
+    assert "…" not in res.output
+    words = set(re.split(r"[\s/,:]+", res.output))
+    for name in PRESETS:
+        sc = Scenario.preset(name)
+        p = sc.policy
+        assert {name, p.stage1, p.stage2, p.power} <= words, name
+        # the preset's own line (or row) starts with its name and gives its fleet
+        line = next(
+            line
+            for line in lines
+            if line.strip().startswith(f"{name} ") or line.strip().startswith(f"{name}:")
+        )
+        assert str(sc.fleet.n_chargers) in line
+    if columns == 200:  # wide: one row per preset, its three policies on it
+        for name in PRESETS:
+            p = Scenario.preset(name).policy
+            assert any(
+                line.split()[0] == name and f"{p.stage1} / {p.stage2} / {p.power}" in line
+                for line in lines
+                if line.strip()
+            )
 
 
 def test_console_script_bad_input_has_no_traceback(tmp_path) -> None:

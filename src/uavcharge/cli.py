@@ -8,7 +8,9 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
+from rich import box
 from rich.console import Console
+from rich.measure import Measurement
 from rich.markup import escape
 from rich.table import Table
 
@@ -157,19 +159,45 @@ def summary_table(summary: dict[str, Any], title: str) -> Table:
 @app.command()
 def presets() -> None:
     """List the built-in scenarios."""
-    table = Table("preset", "MBS drones", "charging drones", "towers", "horizon [min]", "policies")
-    for name in PRESETS:
-        sc = Scenario.preset(name)
-        p = sc.policy
-        table.add_row(
+    rows = [
+        (
             name,
             str(sc.fleet.n_mbs),
             str(sc.fleet.n_chargers),
             str(sc.fleet.n_towers),
             f"{sc.timing.horizon_s / 60:g}",
-            f"{p.stage1} / {p.stage2} / {p.power}",
+            (sc.policy.stage1, sc.policy.stage2, sc.policy.power),
         )
-    out.print(table)
+        for name, sc in ((name, Scenario.preset(name)) for name in PRESETS)
+    ]
+    # The widest layout that fits: policies on one line, one policy a line, one preset a line;
+    # names are never cut (rich shortens or drops cells of a table wider than the terminal).
+    unbounded = out.options.update_width(10_000)
+    for between in (" / ", "\n"):
+        table = _presets_table(rows, between)
+        if Measurement.get(out, unbounded, table).maximum <= out.width:
+            out.print(table)
+            return
+    for name, mbs, chargers, towers, minutes, policy in rows:
+        out.print(
+            f"{name}: MBS drones {mbs}, charging drones {chargers}, towers {towers}, "
+            f"horizon {minutes} min, policies {' / '.join(policy)}",
+            highlight=False,
+        )
+
+
+def _presets_table(rows: list[tuple[Any, ...]], between: str) -> Table:
+    narrow = between == "\n"
+    heads = ("MBS\ndrones", "charging\ndrones", "towers", "horizon\n(min)")
+    table = Table(box=box.SIMPLE_HEAD, pad_edge=False, collapse_padding=True)
+    table.add_column("preset", no_wrap=True)
+    for head in heads if narrow else (h.replace("\n", " ") for h in heads):
+        table.add_column(head, justify="right", no_wrap=True)
+    policy_head = "stage 1\nstage 2\npower" if narrow else "stage 1 / stage 2 / power"
+    table.add_column(policy_head, no_wrap=True)
+    for *cells, policy in rows:
+        table.add_row(*cells, between.join(policy))
+    return table
 
 
 @app.command()

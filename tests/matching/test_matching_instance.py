@@ -156,3 +156,24 @@ def test_paper_with_an_mbs_drone_at_zero_joules_is_finite_and_serves_it() -> Non
     assert 0 in result.assignment  # the drone at 0 J is served first
     for policy in STAGE2:
         assert math.isfinite(solve_stage2(empty, policy).objective), policy
+
+
+def test_a_drone_without_plates_has_no_eligible_pair_and_no_warning() -> None:
+    """docs/matching.md: the cap is divided by max(plates, 1) and plate-less rows are out."""
+    import warnings
+
+    from uavcharge.matching import random_stage2_instance, stage2_pair_limits
+
+    inst = random_stage2_instance(np.random.default_rng(3), 4, 6, plates=2)
+    plates = inst.mbs_plates.copy()
+    plates[1] = 0
+    bare = dataclasses.replace(inst, mbs_plates=plates)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a divide-by-zero would raise here
+        eligible, send = stage2_pair_limits(bare)
+    want_eligible, want_send = stage2_pair_limits(inst)
+    assert not eligible[1].any() and (send[1] == 0).all()
+    keep = np.arange(4) != 1
+    np.testing.assert_array_equal(eligible[keep], want_eligible[keep])
+    np.testing.assert_array_equal(send[keep], want_send[keep])
+    assert want_eligible[1].any()  # the row had pairs before its plates were taken away
