@@ -502,3 +502,50 @@ def test_what_validates_runs_to_finite_numbers(sc: Scenario) -> None:
     result = simulate(sc, 0)
     check_finite(result)  # summary, ledger and records all finite
     assert result.ledger.rel_error < 1e-6
+
+
+# --------------------------------------------------------------------------- schema
+_UNITS = {"", "1", "m", "m/s", "m^2", "kg/m^3", "s", "J", "W", "Hz", "dB", "dBm/Hz", "bit"}
+_UNITS |= {"bit/s", "bit^2/J"}
+
+
+def _leaves(schema: dict, node: dict, path: str) -> list[tuple[str, dict, dict]]:
+    """(dotted name, property, its value schema) of every field under ``node``; a section's
+    fields stand for it, and the section itself needs a description."""
+    out = []
+    for name, prop in node["properties"].items():
+        value = next((s for s in prop.get("anyOf", [prop]) if s.get("type") != "null"), prop)
+        ref = value.get("$ref")
+        if ref is not None:
+            section = schema["$defs"][ref.rsplit("/", 1)[1]]
+            assert prop.get("description") or section.get("description"), f"{path}{name}"
+            out += _leaves(schema, section, f"{path}{name}.")
+        else:
+            out.append((f"{path}{name}", prop, value))
+    return out
+
+
+def test_every_field_in_the_schema_has_a_description_and_a_unit() -> None:
+    schema = Scenario.model_json_schema()
+    leaves = _leaves(schema, schema, "")
+    assert len(leaves) > 80  # every section was walked, the per-kind ones included
+    for name, prop, value in leaves:
+        assert prop.get("description", "").strip(), f"{name}: no description"
+        assert prop.get("unit") in _UNITS, f"{name}: unit {prop.get('unit')!r}"
+        kind = value.get("items", value)
+        kind = kind.get("items", kind)  # a list of sites: its numbers
+        number = kind.get("type") in ("number", "integer")
+        # a number has a unit ("1" if dimensionless); a name, a choice or a flag has ""
+        assert (prop["unit"] != "") == number, f"{name}: unit {prop['unit']!r} for {kind}"
+    # the dotted names are the fields whose ranges docs/limits.md lists, and more
+    assert set(field_ranges()) <= {name for name, _, _ in leaves}
+
+
+def test_a_kinds_section_describes_a_field_as_the_shared_one() -> None:
+    schema = Scenario.model_json_schema()
+    leaves = {name: prop for name, prop, _ in _leaves(schema, schema, "")}
+    for name, prop in leaves.items():
+        if name.startswith(("mbs_drone.", "charger_drone.")):
+            field = name.split(".", 1)[1]
+            shared = leaves[field if field.startswith("propulsion.") else f"drone.{field}"]
+            assert (prop["description"], prop["unit"]) == (shared["description"], shared["unit"])

@@ -59,14 +59,24 @@ MAX_SEED = 2**63 - 1  # seeds are stored as int64
 KINDS = ("mbs", "charger")  # the two drone kinds
 
 
-def _real(default: float, lo: float, hi: float, *, above: bool = False) -> Any:
+# Every field says what it is and its unit, in the JSON schema too (``description`` and the
+# extra key ``unit``): an SI symbol; "1" for a dimensionless number (a fraction, a ratio, a
+# count); "" for what is no quantity (a name, a choice, a flag, a file).
+def _about(description: str, unit: str = "") -> dict[str, Any]:
+    """The ``Field`` arguments giving a field's description and unit."""
+    return {"description": description, "json_schema_extra": {"unit": unit}}
+
+
+def _real(
+    default: float, lo: float, hi: float, unit: str, description: str, *, above: bool = False
+) -> Any:
     """A finite float field in [lo, hi] (in (lo, hi] when ``above``)."""
     low = {"gt": lo} if above else {"ge": lo}
-    return Field(default, **low, le=hi, allow_inf_nan=False)
+    return Field(default, **low, le=hi, allow_inf_nan=False, **_about(description, unit))
 
 
-def _count(default: int, lo: int, hi: int) -> Any:
-    return Field(default, ge=lo, le=hi)
+def _count(default: int, lo: int, hi: int, description: str) -> Any:
+    return Field(default, ge=lo, le=hi, **_about(description, "1"))
 
 
 SocFraction = Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)]
@@ -103,55 +113,93 @@ class _Section(BaseModel):
 class MapConfig(_Section):
     """The service area (Table I)."""
 
-    width_m: float = _real(1299.0, 1.0, 1e5)
-    height_m: float = _real(750.0, 1.0, 1e5)
-    altitude_m: float = _real(100.0, 1.0, 1e4)  # flight altitude of both drone kinds
+    width_m: float = _real(1299.0, 1.0, 1e5, "m", "Width of the service area (x).")
+    height_m: float = _real(750.0, 1.0, 1e5, "m", "Height of the service area (y).")
+    altitude_m: float = _real(100.0, 1.0, 1e4, "m", "Flight altitude of both drone kinds.")
 
 
 class FleetConfig(_Section):
     """How many of each element, and where they start."""
 
-    n_mbs: int = _count(25, 1, 100_000)
-    n_chargers: int = _count(50, 1, 100_000)
-    n_towers: int = _count(1, 1, 10_000)
-    tower_plates: int = _count(4, 1, 1_000)  # n_k^t, Table I
-    mbs_plates: int = _count(1, 1, 100)  # n_i^m, eq. (15); Fig. 6 uses 1
-    mbs_placement: Literal["grid", "uniform"] = "grid"
-    tower_placement: Literal["grid", "uniform"] = "grid"
+    n_mbs: int = _count(25, 1, 100_000, "Number of MBS (mobile base station) drones, |M|.")
+    n_chargers: int = _count(50, 1, 100_000, "Number of charging drones, |C|.")
+    n_towers: int = _count(1, 1, 10_000, "Number of ground charging towers, |K|.")
+    tower_plates: int = _count(
+        4, 1, 1_000, "Charging plates of each tower, n_k^t (Table I): drones it charges at once."
+    )
+    mbs_plates: int = _count(
+        1, 1, 100, "Charging plates of each MBS drone, n_i^m (eq. 15); Fig. 6 uses 1."
+    )
+    mbs_placement: Literal["grid", "uniform"] = Field(
+        "grid", **_about("MBS drone sites: cell centres of a near-square grid, or uniform.")
+    )
+    tower_placement: Literal["grid", "uniform"] = Field(
+        "grid", **_about("Tower sites: cell centres of a near-square grid, or uniform.")
+    )
 
 
 class DroneConfig(_Section):
     """Flight battery and wireless-charging receiver of both drone kinds (Table I); a kind's
     own section, ``[mbs_drone]`` or ``[charger_drone]``, overrides any of these for that kind."""
 
-    battery_capacity_j: float = _real(BATTERY_J, 1.0, 1e9)  # E_j^c and E_i^m
-    speed_mps: float = _real(20.0, 0.1, 100.0)  # s_j
-    charge_efficiency: float = _real(0.81, 0.01, 1.0)  # eta_j^c and eta_i^m
-    max_charge_power_w: float = _real(160.0, 1e-3, 1e5)  # receive cap of a flight battery
-    charger_idle: Literal["hover", "land"] = "hover"  # what an unmatched charging drone does
-    drop_soc: float = Field(0.0, ge=0, lt=1, allow_inf_nan=False)  # leaves service at this SoC
+    battery_capacity_j: float = _real(
+        BATTERY_J, 1.0, 1e9, "J", "Flight battery capacity, E_j^c and E_i^m (Table I: 89.2 Wh)."
+    )
+    speed_mps: float = _real(20.0, 0.1, 100.0, "m/s", "Cruise speed s_j.")
+    charge_efficiency: float = _real(
+        0.81, 0.01, 1.0, "1", "Efficiency of the receiving side of a wireless hop, eta."
+    )
+    max_charge_power_w: float = _real(
+        160.0, 1e-3, 1e5, "W", "Receive cap of the flight battery, all plates together."
+    )
+    charger_idle: Literal["hover", "land"] = Field(
+        "hover",
+        **_about("What an unmatched charging drone does: hover in place, or land and park."),
+    )
+    drop_soc: float = Field(
+        0.0,
+        ge=0,
+        lt=1,
+        allow_inf_nan=False,
+        **_about("State of charge at which a drone leaves service (drops).", "1"),
+    )
 
 
 class TowerConfig(_Section):
     """Ground charging tower (Table I); ``layout.tower_*`` sets values per tower."""
 
-    rated_power_w: float = _real(100.0, 1e-3, 1e6)  # script-E_k^t of eq. (3), as a power
-    efficiency: float = _real(0.81, 0.01, 1.0)  # eta_k^t
+    rated_power_w: float = _real(
+        100.0, 1e-3, 1e6, "W", "Rated power of a tower, script-E_k^t of eq. (3) as a power."
+    )
+    efficiency: float = _real(0.81, 0.01, 1.0, "1", "Tower-to-drone efficiency, eta_k^t.")
 
 
 class PropulsionConfig(_Section):
     """Propulsion power f_e of eq. (8): rotary-wing model of Zeng, Xu & Zhang (TWC 2019)."""
 
-    model: Literal["rotary-wing", "constant"] = "rotary-wing"
-    constant_power_w: float = _real(BATTERY_J / SPEC_FLIGHT_TIME_S, 1e-3, 1e5)  # 178.45 W
-    blade_profile_w: float = _real(79.86, 0.0, 1e5, above=True)  # P0
-    induced_w: float = _real(88.63, 0.0, 1e5, above=True)  # Pi
-    tip_speed_mps: float = _real(120.0, 1.0, 400.0)  # U_tip
-    mean_induced_velocity_mps: float = _real(4.03, 0.01, 100.0)  # v0
-    fuselage_drag_ratio: float = _real(0.6, 0.0, 10.0, above=True)  # d0
-    air_density_kg_m3: float = _real(1.225, 0.01, 10.0)  # rho
-    rotor_solidity: float = _real(0.05, 0.0, 1.0, above=True)  # s
-    rotor_disc_area_m2: float = _real(0.503, 1e-3, 100.0)  # A
+    model: Literal["rotary-wing", "constant"] = Field(
+        "rotary-wing",
+        **_about("Propulsion model: Zeng et al.'s rotary wing, or one constant power."),
+    )
+    constant_power_w: float = _real(
+        BATTERY_J / SPEC_FLIGHT_TIME_S,  # 178.45 W: the battery over Table I's 30 min
+        1e-3,
+        1e5,
+        "W",
+        "Propulsion power at any speed, for model = 'constant'.",
+    )
+    blade_profile_w: float = _real(
+        79.86, 0.0, 1e5, "W", "Blade profile power in hover, P0.", above=True
+    )
+    induced_w: float = _real(88.63, 0.0, 1e5, "W", "Induced power in hover, Pi.", above=True)
+    tip_speed_mps: float = _real(120.0, 1.0, 400.0, "m/s", "Rotor blade tip speed, U_tip.")
+    mean_induced_velocity_mps: float = _real(
+        4.03, 0.01, 100.0, "m/s", "Mean rotor induced velocity in hover, v0."
+    )
+    fuselage_drag_ratio: float = _real(0.6, 0.0, 10.0, "1", "Fuselage drag ratio, d0.", above=True)
+    air_density_kg_m3: float = _real(1.225, 0.01, 10.0, "kg/m^3", "Air density, rho.")
+    rotor_solidity: float = _real(0.05, 0.0, 1.0, "1", "Rotor solidity, s.", above=True)
+    rotor_disc_area_m2: float = _real(0.503, 1e-3, 100.0, "m^2", "Rotor disc area, A.")
 
 
 def _unset_copy(model: type[_Section], name: str, doc: str, skip: tuple[str, ...] = ()) -> Any:
@@ -183,7 +231,10 @@ class AirframeOverride(_AirframeFields):  # type: ignore[misc, valid-type]
     and propulsion where they differ from ``[drone]`` and ``[propulsion]``; an unset field is
     the shared one."""
 
-    propulsion: PropulsionOverride = PropulsionOverride()  # type: ignore[valid-type]
+    propulsion: PropulsionOverride = Field(  # type: ignore[valid-type]
+        PropulsionOverride(),
+        **_about("This kind's propulsion where it differs from [propulsion]."),
+    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -207,37 +258,59 @@ class Airframe:
 class TimingConfig(_Section):
     """Unit time u = u^c + u^m (Fig. 3), the power-control slot, and the horizon."""
 
-    charge_phase_s: float = _real(60.0, 1e-3, 86_400.0)  # u^c
-    mbs_phase_s: float = _real(60.0, 1e-3, 86_400.0)  # u^m
-    slot_s: float = _real(1.0, 1e-3, 3_600.0)  # power-control slot of eq. (25)
-    horizon_s: float = _real(120 * 60.0, 1e-3, 1e9)  # Table I: 60 and 120 min
+    charge_phase_s: float = _real(
+        60.0, 1e-3, 86_400.0, "s", "Charging phase u^c: towers charge charging drones."
+    )
+    mbs_phase_s: float = _real(
+        60.0, 1e-3, 86_400.0, "s", "MBS phase u^m: charging drones charge MBS drones."
+    )
+    slot_s: float = _real(
+        1.0, 1e-3, 3_600.0, "s", "Power-control slot of eq. (25); both phases are multiples."
+    )
+    horizon_s: float = _real(
+        120 * 60.0, 1e-3, 1e9, "s", "Simulated time (Table I: 60 and 120 min); whole units run."
+    )
 
 
 class InitialConfig(_Section):
     """Initial state of charge, drawn uniformly in [low, high] per drone."""
 
-    charger_soc_low: SocFraction = 0.5
-    charger_soc_high: SocFraction = 1.0
-    mbs_soc_low: SocFraction = 0.5
-    mbs_soc_high: SocFraction = 1.0
+    charger_soc_low: SocFraction = Field(
+        0.5, **_about("Lowest initial state of charge of a charging drone.", "1")
+    )
+    charger_soc_high: SocFraction = Field(
+        1.0, **_about("Highest initial state of charge of a charging drone.", "1")
+    )
+    mbs_soc_low: SocFraction = Field(
+        0.5, **_about("Lowest initial state of charge of an MBS drone.", "1")
+    )
+    mbs_soc_high: SocFraction = Field(
+        1.0, **_about("Highest initial state of charge of an MBS drone.", "1")
+    )
 
 
 class ChannelConfig(_Section):
     """Air-to-ground channel of Al-Hourani, Kandeepan & Lardner (IEEE WCL 2014)."""
 
-    environment: Literal["suburban", "urban", "dense-urban", "highrise-urban"] = "urban"
-    carrier_hz: float = _real(2.0e9, 1e6, 1e12)
-    bandwidth_hz: float = _real(1.0e6, 1.0, 1e10)
-    noise_dbm_per_hz: float = _real(-174.0, -250.0, 0.0)
-    noise_figure_db: float = _real(7.0, 0.0, 30.0)
-    user_distance_m: float = _real(200.0, 0.0, 1e5)  # horizontal distance of the served user
+    environment: Literal["suburban", "urban", "dense-urban", "highrise-urban"] = Field(
+        "urban", **_about("Propagation environment of the line-of-sight probability.")
+    )
+    carrier_hz: float = _real(2.0e9, 1e6, 1e12, "Hz", "Carrier frequency.")
+    bandwidth_hz: float = _real(1.0e6, 1.0, 1e10, "Hz", "Downlink bandwidth.")
+    noise_dbm_per_hz: float = _real(-174.0, -250.0, 0.0, "dBm/Hz", "Noise power spectral density.")
+    noise_figure_db: float = _real(7.0, 0.0, 30.0, "dB", "Receiver noise figure.")
+    user_distance_m: float = _real(
+        200.0, 0.0, 1e5, "m", "Horizontal distance from an MBS drone to the user it serves."
+    )
 
 
 class TrafficConfig(_Section):
     """Downlink arrivals a[t] into each MBS drone's queue: Poisson packets."""
 
-    arrival_rate_bps: float = _real(10.0e6, 0.0, 1e11)
-    packet_bits: int = _count(12_000, 1, 10**9)
+    arrival_rate_bps: float = _real(
+        10.0e6, 0.0, 1e11, "bit/s", "Mean downlink arrival rate into each MBS drone's queue."
+    )
+    packet_bits: int = Field(12_000, ge=1, le=10**9, **_about("Size of one packet.", "bit"))
 
 
 class PowerConfig(_Section):
@@ -246,11 +319,20 @@ class PowerConfig(_Section):
     # A pico-class radio fits a 1.4 kg airframe: Pmax 0.13 W, P0 6.8 W, Delta_p 4.0 (EARTH).
     # Not strict as a whole: a TOML array is a list (its items are strict numbers).
     tx_power_levels_w: tuple[TxLevel, ...] = Field(
-        (0.01, 0.02, 0.04, 0.06, 0.08, 0.10, 0.13), max_length=100, strict=False
+        (0.01, 0.02, 0.04, 0.06, 0.08, 0.10, 0.13),
+        max_length=100,
+        strict=False,
+        **_about("Transmit power levels, the set A of eq. (25), strictly increasing.", "W"),
     )
-    static_power_w: float = _real(6.8, 0.0, 1e4)  # P0: RF-chain power at zero radiated power
-    power_slope: float = _real(4.0, 0.0, 1e3, above=True)  # Delta_p: input per watt radiated
-    tradeoff_v: float = _real(1.0e15, 0.0, 1e30)  # V of eq. (24)-(25), bit^2 / J
+    static_power_w: float = _real(
+        6.8, 0.0, 1e4, "W", "RF-chain power at zero radiated power, P0 (EARTH)."
+    )
+    power_slope: float = _real(
+        4.0, 0.0, 1e3, "1", "RF-chain input power per watt radiated, Delta_p (EARTH).", above=True
+    )
+    tradeoff_v: float = _real(
+        1.0e15, 0.0, 1e30, "bit^2/J", "Drift-plus-penalty trade-off V of eq. (24)-(25)."
+    )
 
     @model_validator(mode="after")
     def _levels(self) -> PowerConfig:
@@ -272,11 +354,19 @@ PolicyName = Annotated[
 class PolicyConfig(_Section):
     """Which policy runs each decision: names registered in ``uavcharge.policies``."""
 
-    stage1: PolicyName = "random"
-    stage2: PolicyName = "random"
-    power: PolicyName = "max-pa"
-    keep_return_energy: bool = False  # chargers keep the energy to fly back to the nearest tower
-    solver_time_limit_s: float = _real(10.0, 1e-3, 86_400.0)
+    stage1: PolicyName = Field(
+        "random", **_about("Stage-1 policy, towers -> charging drones (eq. 2-4).")
+    )
+    stage2: PolicyName = Field(
+        "random", **_about("Stage-2 policy, charging drones -> MBS drones (eq. 5-18).")
+    )
+    power: PolicyName = Field("max-pa", **_about("Transmit-power policy (eq. 19-25)."))
+    keep_return_energy: bool = Field(
+        False, **_about("Charging drones keep the energy to fly back to the nearest tower.")
+    )
+    solver_time_limit_s: float = _real(
+        10.0, 1e-3, 86_400.0, "s", "Time limit of one exact matching solve (HiGHS)."
+    )
 
 
 # [layout] values take the ranges of the fields they replace: one definition of each range.
@@ -293,8 +383,8 @@ RatedPower = Annotated[float, *TowerConfig.model_fields["rated_power_w"].metadat
 MAX_ELEMENTS = 100_000  # the most of any kind (fleet.n_mbs, fleet.n_chargers)
 
 
-def _sites() -> Any:
-    return Field((), max_length=MAX_ELEMENTS, strict=False)
+def _sites(description: str, unit: str) -> Any:
+    return Field((), max_length=MAX_ELEMENTS, strict=False, **_about(description, unit))
 
 
 class LayoutConfig(_Section):
@@ -305,14 +395,32 @@ class LayoutConfig(_Section):
     # A CSV file read when the scenario is loaded, relative to the scenario file (or to the
     # working directory for --set); its rows replace the lists of the kinds it has, and the
     # resolved scenario holds those lists, not the file. Columns: layout.read_sites.
-    file: str = Field("", max_length=4096)
-    towers: tuple[Site, ...] = _sites()  # [x_m, y_m(, z_m)]; z_m 0 (on the ground) if left out
-    mbs: tuple[Site, ...] = _sites()  # z_m map.altitude_m if left out (and only that)
-    chargers: tuple[Site, ...] = _sites()  # z_m map.altitude_m if left out; 0 is parked
-    mbs_soc: tuple[SocFraction, ...] = _sites()  # initial state of charge of each MBS drone
-    charger_soc: tuple[SocFraction, ...] = _sites()
-    tower_plates: tuple[Plates, ...] = _sites()  # n_k^t of each tower (for fleet.tower_plates)
-    tower_rated_power_w: tuple[RatedPower, ...] = _sites()  # eps_k^t of each tower
+    file: str = Field(
+        "",
+        max_length=4096,
+        **_about("CSV file of sites: kind,x_m,y_m[,z_m][,soc][,plates][,rated_power_w]."),
+    )
+    towers: tuple[Site, ...] = _sites(
+        "Tower sites [x_m, y_m] or [x_m, y_m, z_m]; z_m is 0 (the ground) if left out.", "m"
+    )
+    mbs: tuple[Site, ...] = _sites(
+        "MBS drone sites [x_m, y_m]; a z_m given must be map.altitude_m.", "m"
+    )
+    chargers: tuple[Site, ...] = _sites(
+        "Charging drone sites; z_m is map.altitude_m if left out, 0 is parked.", "m"
+    )
+    mbs_soc: tuple[SocFraction, ...] = _sites(
+        "Initial state of charge of each MBS drone (replaces the [initial] draw).", "1"
+    )
+    charger_soc: tuple[SocFraction, ...] = _sites(
+        "Initial state of charge of each charging drone (replaces the [initial] draw).", "1"
+    )
+    tower_plates: tuple[Plates, ...] = _sites(
+        "Charging plates n_k^t of each tower (replaces fleet.tower_plates).", "1"
+    )
+    tower_rated_power_w: tuple[RatedPower, ...] = _sites(
+        "Rated power eps_k^t of each tower (replaces tower.rated_power_w).", "W"
+    )
 
 
 # The [layout] lists of each count of [fleet].
@@ -326,12 +434,16 @@ _COUNTED = {
 class Scenario(_Section):
     """Everything a run needs besides the seed."""
 
-    name: str = Field("custom", max_length=200)
+    name: str = Field("custom", max_length=200, **_about("Name of the scenario, for records."))
     map: MapConfig = MapConfig()
     fleet: FleetConfig = FleetConfig()
     drone: DroneConfig = DroneConfig()
-    mbs_drone: AirframeOverride = AirframeOverride()
-    charger_drone: AirframeOverride = AirframeOverride()
+    mbs_drone: AirframeOverride = Field(
+        AirframeOverride(), **_about("MBS drones' airframe where it differs from [drone].")
+    )
+    charger_drone: AirframeOverride = Field(
+        AirframeOverride(), **_about("Charging drones' airframe where it differs from [drone].")
+    )
     tower: TowerConfig = TowerConfig()
     propulsion: PropulsionConfig = PropulsionConfig()
     timing: TimingConfig = TimingConfig()
