@@ -10,7 +10,7 @@ OUT ?= out
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e ".[dev,cvxpy]"
+	$(BIN)/pip install --quiet -e ".[dev,docs,cvxpy]"
 	touch $(STAMP)
 
 # Debian's chromium for the viewer's browser test and ffmpeg for MP4 animations, installed
@@ -35,9 +35,14 @@ run: $(STAMP)
 quick: $(STAMP)
 	$(BIN)/uavcharge reproduce --quick --out $(OUT)/quick
 
+# The documentation site into site/: warnings are errors (a broken link or reference fails).
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet
+
 test: setup
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(MAKE) docs
 	$(BIN)/pytest
 
 lint: $(STAMP)
@@ -48,4 +53,4 @@ bench: $(STAMP)
 	$(BIN)/python -m benchmarks.run
 
 clean:
-	rm -rf $(VENV) $(OUT) .pytest_cache .ruff_cache
+	rm -rf $(VENV) $(OUT) site .pytest_cache .ruff_cache

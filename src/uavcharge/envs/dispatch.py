@@ -188,6 +188,8 @@ class ChargingDispatchEnv(gym.Env):
         ``"repair"`` (default: the rule of :mod:`uavcharge.envs.repair`, counted in ``info``)
         or ``"raise"`` (the engine's :class:`~uavcharge.contract.PolicyError`).
 
+    Notes
+    -----
     The action is ``MultiDiscrete([n_mbs + 1] * n_chargers)``: charging drone j serves MBS drone
     ``a[j]``, or none when ``a[j] == n_mbs``. :meth:`action_masks` gives the choices feasible
     alone, flattened as sb3-contrib's MaskablePPO takes them.

@@ -44,6 +44,8 @@ class PowerControlEnv(gym.Env):
     observation
         ``"dict"`` (:func:`~uavcharge.envs.observe.power_space`) or ``"flat"``.
 
+    Notes
+    -----
     The action is ``MultiDiscrete([|A|] * n_mbs)``: MBS drone i transmits at level ``a[i]`` of
     ``power.tx_power_levels_w`` for this slot (a dropped drone's level is ignored).
     """
