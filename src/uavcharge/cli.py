@@ -10,8 +10,8 @@ from typing import Annotated, Any
 import typer
 from rich import box
 from rich.console import Console
-from rich.measure import Measurement
 from rich.markup import escape
+from rich.measure import Measurement
 from rich.table import Table
 
 from uavcharge.scenario import MAX_SEED, PRESETS, Scenario, ScenarioError
