@@ -101,4 +101,4 @@ plugins:
             members_order: source
             merge_init_into_class: true
             show_if_no_docstring: true
-            filters: ["!^_"]
+            filters: ["!^_", "!^model_config$"]
