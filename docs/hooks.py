@@ -107,15 +107,37 @@ def _api_index(modules: list[str]) -> str:
         "| --- | --- |",
     ]
     for module in modules:
-        path = ROOT / "src" / module.replace(".", "/")
-        path = path / "__init__.py" if path.is_dir() else path.with_suffix(".py")
-        doc = (ast.get_docstring(ast.parse(path.read_text(encoding="utf-8"))) or "").splitlines()
-        lines.append(f"| [`{module}`]({module}.md) | {doc[0] if doc else ''} |")
+        lines.append(f"| [`{module}`]({module}.md) | {_module_doc(module)} |")
     return "\n".join(lines) + "\n"
 
 
 def _api_page(module: str) -> str:
-    return f"# `{module}`\n\n::: {module}\n    options:\n      show_root_heading: false\n"
+    """The module's page; a name of ``__all__`` that is also a submodule's (``sweep.collect``,
+    the function, beside ``sweep/collect.py``) is rendered from that submodule, where griffe
+    finds the function rather than the module."""
+    page = f"# `{module}`\n\n::: {module}\n    options:\n      show_root_heading: false\n"
+    folder = ROOT / "src" / module.replace(".", "/")
+    for name in _all(folder / "__init__.py") if folder.is_dir() else []:
+        if (folder / f"{name}.py").exists():
+            page += f"\n::: {module}.{name}.{name}\n"
+    return page
+
+
+def _module_doc(module: str) -> str:
+    path = ROOT / "src" / module.replace(".", "/")
+    path = path / "__init__.py" if path.is_dir() else path.with_suffix(".py")
+    doc = ast.get_docstring(ast.parse(path.read_text(encoding="utf-8"))) or ""
+    return doc.splitlines()[0] if doc else ""
+
+
+def _all(path: Path) -> list[str]:
+    """A module's ``__all__``, read without importing it."""
+    for node in ast.parse(path.read_text(encoding="utf-8")).body:
+        if isinstance(node, ast.Assign) and any(
+            isinstance(t, ast.Name) and t.id == "__all__" for t in node.targets
+        ):
+            return list(ast.literal_eval(node.value))
+    return []
 
 
 # --------------------------------------------------------------------------- scenario
