@@ -39,7 +39,7 @@ SKIP = {
     ): CLUSTER,
     ("docs/reproduce.md", "uavcharge reproduce --out out/reproduce"): MINUTES,
     ("docs/reproduce.md", "uavcharge reproduce --out out/quick --quick"): (
-        "20 s alone; tests/reproduce/test_reproduce_quick.py runs the same reproduction"
+        "20 s; tests/reproduce/test_reproduce_quick.py runs it through the API"
     ),
     ("docs/reproduce.md", "uavcharge reproduce --out out/r --seeds 50 --workers 4"): MINUTES,
     ("docs/envs.md", "pip install -e '.[rl]'"): "an install (make setup installs the extras)",
