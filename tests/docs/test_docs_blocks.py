@@ -23,6 +23,9 @@ CLUSTER = "needs a Dask scheduler on another host (tests/sweep/test_sweep_schedu
 SKIP = {
     ("README.md", "make run"): MINUTES,
     ("README.md", "make test"): "the whole suite, this test among it",
+    ("README.md", "uavcharge animate out/paper --out run.gif"): (
+        "8 s; the same command on the same run (the paper preset, seed 0) as docs/viewer.md:7"
+    ),
     (
         "README.md",
         "uavcharge sweep examples/sweep_paper.toml --out out/sweep --scheduler tcp://HOST:8786",
