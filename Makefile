@@ -36,8 +36,9 @@ quick: $(STAMP)
 	$(BIN)/uavcharge reproduce --quick --out $(OUT)/quick
 
 # The documentation site into site/: warnings are errors (a broken link or reference fails).
+# Not --quiet: it hides the warnings from --strict, which then passes.
 docs: $(STAMP)
-	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
 
 test: setup
 	$(BIN)/ruff check .
