@@ -15,9 +15,11 @@ script, without an interpreter start (2-3 s) for each of the ~40 commands.
 from __future__ import annotations
 
 import shlex
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
 
 from markdown_it import MarkdownIt
 
@@ -96,7 +98,13 @@ def sh(page: str, line: int, command: str) -> None:
     from uavcharge.cli import app
 
     started = time.perf_counter()
-    res = CliRunner().invoke(app, shlex.split(command)[1:], prog_name="uavcharge")
+    # As from the console script, whose main module does nothing when imported: worker
+    # processes that Dask spawns meanwhile import this stand-in, not the page's script.
+    script_main, sys.modules["__main__"] = sys.modules["__main__"], ModuleType("__main__")
+    try:
+        res = CliRunner().invoke(app, shlex.split(command)[1:], prog_name="uavcharge")
+    finally:
+        sys.modules["__main__"] = script_main
     took = time.perf_counter() - started
     print(f"$ {command}    # {page}:{line}, {took:.1f} s\n{res.output}", flush=True)
     if res.exit_code != 0:
