@@ -88,12 +88,7 @@ seeds = [0, 1]
 """
 
 
-BOUND_SCENARIO = """preset = "paper-coverage"
-[fleet]
-n_mbs = 5
-[timing]
-horizon_s = 3600.0
-"""
+BOUND_SCENARIO = 'preset = "tiny"\n'
 
 
 def _readme_scenario() -> str:
