@@ -112,8 +112,8 @@ def _api_index(modules: list[str]) -> str:
 
 
 def _api_page(module: str) -> str:
-    """The module's page; a name of ``__all__`` that is also a submodule's (``sweep.collect``,
-    the function, beside ``sweep/collect.py``) is rendered from that submodule, where griffe
+    """The module's page; a name of ``__all__`` that is also a submodule's (``envs.repair``,
+    the function, beside ``envs/repair.py``) is rendered from that submodule, where griffe
     finds the function rather than the module."""
     page = f"# `{module}`\n\n::: {module}\n    options:\n      show_root_heading: false\n"
     folder = ROOT / "src" / module.replace(".", "/")

@@ -37,3 +37,25 @@ def test_every_exported_name_resolves() -> None:
         assert getattr(uavcharge, name) is not None, name
     assert set(uavcharge.__all__) <= set(dir(uavcharge))
     assert uavcharge.simulate.__module__ == "uavcharge.engine"
+
+
+def test_no_exported_name_turns_into_a_submodule() -> None:
+    """Importing ``P.x`` sets attribute ``x`` of package ``P`` to that module: a name of
+    ``P.__all__`` that a submodule shares (a lazily imported ``sweep.collect`` beside
+    ``sweep/collect.py``) would be the module once anything imported it."""
+    code = """
+import importlib, pkgutil, types, uavcharge
+found = []
+for info in pkgutil.walk_packages(uavcharge.__path__, "uavcharge."):
+    if not info.name.endswith("__main__"):  # that one runs the command line
+        importlib.import_module(info.name)
+for name, module in list(__import__("sys").modules.items()):
+    if name.split(".")[0] == "uavcharge" and hasattr(module, "__path__"):
+        found += [f"{name}.{n}" for n in module.__all__
+                  if isinstance(getattr(module, n), types.ModuleType)]
+print(found)
+"""
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300
+    )
+    assert out.stdout.strip().splitlines()[-1] == "[]"

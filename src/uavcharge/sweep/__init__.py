@@ -14,7 +14,6 @@ from uavcharge.sweep.tasks import Task, expand, task_id
 
 if TYPE_CHECKING:
     from uavcharge.sweep.api import FailedRunsError, sweep
-    from uavcharge.sweep.collect import collect
     from uavcharge.sweep.compare import paired_table
     from uavcharge.sweep.runner import (
         SweepInterrupted,
@@ -24,6 +23,7 @@ if TYPE_CHECKING:
         run_sweep,
     )
     from uavcharge.sweep.store import SweepLocked, SweepWriteError
+    from uavcharge.sweep.table import collect
 
 __all__ = [
     "FailedRunsError",
@@ -50,7 +50,7 @@ __all__ = [
 _LAZY = {
     "FailedRunsError": "uavcharge.sweep.api",
     "sweep": "uavcharge.sweep.api",
-    "collect": "uavcharge.sweep.collect",
+    "collect": "uavcharge.sweep.table",  # not a module named collect: see tests/test_package.py
     "paired_table": "uavcharge.sweep.compare",
     "SweepInterrupted": "uavcharge.sweep.runner",
     "SweepPreview": "uavcharge.sweep.runner",

@@ -8,9 +8,9 @@ from typing import TYPE_CHECKING
 
 import pandas as pd
 
-from uavcharge.sweep.collect import collect
 from uavcharge.sweep.runner import run_sweep
 from uavcharge.sweep.spec import SweepSpec
+from uavcharge.sweep.table import collect
 from uavcharge.sweep.tasks import SimulateFn
 
 if TYPE_CHECKING:

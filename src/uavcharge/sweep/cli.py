@@ -130,10 +130,10 @@ def collect(
 
     With --vs: each --hue value's difference from it, paired by seed, for every metric.
     """
-    from uavcharge.sweep.collect import collect as collect_runs
     from uavcharge.sweep.columns import with_units
     from uavcharge.sweep.compare import default_hue, paired_table
     from uavcharge.sweep.store import SweepDir, atomic_write, writing
+    from uavcharge.sweep.table import collect as collect_runs
 
     if hue is not None and vs is None:
         _fail("--hue goes with --vs (the value of --hue to compare with)")

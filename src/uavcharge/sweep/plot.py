@@ -9,7 +9,6 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
-from uavcharge.sweep.collect import collect
 from uavcharge.sweep.columns import label, unit
 from uavcharge.sweep.compare import (
     CONFIDENCE,
@@ -20,6 +19,7 @@ from uavcharge.sweep.compare import (
 )
 from uavcharge.sweep.spec import SweepError
 from uavcharge.sweep.store import SweepDir
+from uavcharge.sweep.table import collect
 
 __all__ = ["plot_sweep", "sweep_figure"]
 
