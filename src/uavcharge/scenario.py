@@ -378,6 +378,9 @@ class PolicyConfig(_Section):
     solver_time_limit_s: float = _real(
         10.0, 1e-3, 86_400.0, "s", "Time limit of one exact matching solve (HiGHS)."
     )
+    lookahead_units: int = _count(
+        4, 1, 100, "Unit times the lookahead policy plans ahead (docs/policies.md)."
+    )
 
 
 # [layout] values take the ranges of the fields they replace: one definition of each range.
