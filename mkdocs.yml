@@ -56,6 +56,7 @@ nav:
       - uavcharge.view: api/uavcharge.view.md
       - uavcharge.sweep: api/uavcharge.sweep.md
       - uavcharge.bounds: api/uavcharge.bounds.md
+      - uavcharge.lookahead: api/uavcharge.lookahead.md
       - uavcharge.reproduce: api/uavcharge.reproduce.md
       - uavcharge.envs: api/uavcharge.envs.md
   - Examples:
