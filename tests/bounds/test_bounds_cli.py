@@ -51,3 +51,18 @@ def test_bad_input_is_one_line_and_exit_2(args: list[str], fragment: str) -> Non
     assert res.exit_code == 2
     lines = [ln for ln in res.output.splitlines() if ln.strip()]
     assert len(lines) == 1 and fragment in lines[0], res.output
+
+
+def test_an_unsolved_lp_is_one_line_and_exit_1(monkeypatch) -> None:
+    import uavcharge.bounds.coverage as coverage_mod
+    from uavcharge.bounds.lp import LpVerificationError
+
+    def unsolved(*args: object, **kwargs: object) -> None:
+        raise LpVerificationError("HiGHS ended with status 'Solve error', not optimal")
+
+    monkeypatch.setattr(coverage_mod, "coverage_bound", unsolved)
+    res = runner.invoke(app, [*ARGS, "--no-simulate"])
+    assert res.exit_code == 1
+    assert "Traceback" not in res.output
+    lines = res.output.strip().splitlines()
+    assert len(lines) == 1 and "Solve error" in lines[0], res.output

@@ -82,3 +82,26 @@ def test_infeasible_and_unbounded_columns_are_refused() -> None:
         b.build().solve()
     with pytest.raises(ValueError, match="finite bounds"):
         LpBuilder().var((2,), 0.0, np.inf)
+
+
+def test_a_failed_interior_point_solve_is_repeated_by_simplex(monkeypatch) -> None:
+    """HiGHS's IPM can end in 'Solve error' where the simplex method solves the model."""
+    import uavcharge.bounds.lp as lp_mod
+
+    monkeypatch.setattr(lp_mod, "IPM_MIN_COLS", 1)  # the small model counts as large
+    b, _ = _small()
+    lp = b.build()
+    real_run = lp._run
+    methods: list[bool] = []
+
+    def ipm_fails(cold: bool, ipm: bool) -> object:
+        methods.append(ipm)
+        if ipm:
+            raise LpVerificationError("HiGHS ended with status 'Solve error', not optimal")
+        return real_run(cold, ipm)
+
+    monkeypatch.setattr(lp, "_run", ipm_fails)
+    sol = lp.solve()
+    assert methods == [True, False]
+    assert sol.objective == pytest.approx(5.5)
+    assert sol.x == pytest.approx([4.0, 0.0, 1.5])

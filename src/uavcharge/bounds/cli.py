@@ -35,6 +35,7 @@ def bound(
 ) -> None:
     """Upper bounds on coverage-time and on the MBS drones sustainable forever (docs/bounds.md)."""
     from uavcharge.bounds.coverage import coverage_bound
+    from uavcharge.bounds.lp import LpVerificationError
     from uavcharge.bounds.steady import steady_state_bound
     from uavcharge.cli import fail, load_scenario
     from uavcharge.engine import Simulation, simulate
@@ -46,8 +47,12 @@ def bound(
     except ScenarioError as exc:
         raise fail(str(exc)) from None
     state = Simulation(sc, seed).state
-    cov = coverage_bound(sc, seed, state=state)
-    steady = steady_state_bound(sc, seed, state=state)
+    try:
+        cov = coverage_bound(sc, seed, state=state)
+        steady = steady_state_bound(sc, seed, state=state)
+    except LpVerificationError as exc:
+        # not bad input: the solver failed on a valid scenario (exit 1, no traceback)
+        raise fail(f"the bound's LP was not solved: {exc}", code=1) from None
     record: dict = {"coverage": cov.as_dict(), "steady_state": steady.as_dict()}
     if simulate_policy:
         reached = simulate(sc, seed).coverage_time_s

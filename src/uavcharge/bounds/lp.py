@@ -213,17 +213,20 @@ class LinearProgram:
         big = self.a.shape[1] >= IPM_MIN_COLS
         cold = self.solves == 0 or (far and big)
         try:
-            return self._run(cold)
+            return self._run(cold, ipm=cold and big)
         except LpVerificationError:
-            if cold:
+            if not cold:
+                return self._run(True, ipm=big)
+            if not big:
                 raise
-            return self._run(True)
+        # HiGHS's interior point can end in 'Solve error' on a badly scaled model that
+        # the simplex method solves: the slower method before giving up.
+        return self._run(True, ipm=False)
 
-    def _run(self, cold: bool) -> LpSolution:
+    def _run(self, cold: bool, ipm: bool) -> LpSolution:
         h = self._h
         if cold:
             h.clearSolver()
-        ipm = cold and self.a.shape[1] >= IPM_MIN_COLS
         h.setOptionValue("solver", "ipm" if ipm else "simplex")
         h.setOptionValue("time_limit", float(self.time_limit_s))
         run_highs(h)
