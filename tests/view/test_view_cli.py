@@ -73,6 +73,13 @@ def test_an_unwritable_output_exits_1(small_dir, tmp_path) -> None:
     assert "cannot write it" in res.output and "Traceback" not in res.output
 
 
+def test_the_output_folder_is_made(small_dir, tmp_path) -> None:
+    out = tmp_path / "new" / "deeper" / "view.html"
+    res = runner.invoke(app, ["show", str(small_dir), "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert out.read_text(encoding="utf-8").lstrip().lower().startswith("<!doctype html")
+
+
 def test_a_run_folder_with_its_viewer_is_still_a_run_folder(small, tmp_path) -> None:
     from uavcharge.io import RunFolder
 

@@ -102,7 +102,9 @@ def write_view(
     """Write the viewer of ``run`` (a Result, a RunTrack or a run folder) to ``path``, through
     a temporary file: never a partial page."""
     out = Path(path)
-    atomic_write(out, view_writer(run, per_phase=per_phase))
+    write = view_writer(run, per_phase=per_phase)  # the run is read before any folder is made
+    out.parent.mkdir(parents=True, exist_ok=True)  # as `animate` and `run --out` do
+    atomic_write(out, write)
     return out
 
 
