@@ -59,3 +59,29 @@ print(found)
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300
     )
     assert out.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_no_module_imports_the_command_line_that_uses_it() -> None:
+    """The sweep, reproduce, viewer and bound commands share `uavcharge.cli_common`; the
+    command line imports them, so no module may import `uavcharge.cli`, not even late inside
+    a function (a circle hidden, not broken). Only `python -m uavcharge` runs it."""
+    import ast
+    from pathlib import Path
+
+    src = Path(uavcharge.__file__).parent
+    found = []
+    for path in sorted(src.rglob("*.py")):
+        if path.name == "__main__.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = (
+                [node.module]
+                if isinstance(node, ast.ImportFrom)
+                else [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else []
+            )
+            found += [
+                f"{path.relative_to(src)}:{node.lineno}" for n in names if n == "uavcharge.cli"
+            ]
+    assert not found, found

@@ -3,18 +3,32 @@ reproduce, show and animate commands)."""
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 from rich import box
-from rich.console import Console
 from rich.markup import escape
 from rich.measure import Measurement
 from rich.table import Table
 
+from uavcharge.bounds.cli import register as _register_bounds
+from uavcharge.cli_common import (
+    PluginOpt,
+    PresetOpt,
+    ScenarioOpt,
+    SetOpt,
+    ViewOpt,
+    err,
+    fail,
+    load_plugins,
+    load_scenario,
+    out,
+)
+from uavcharge.reproduce import register as _register_reproduce
 from uavcharge.scenario import MAX_SEED, PRESETS, Scenario, ScenarioError
+from uavcharge.sweep.cli import register as _register_sweep
+from uavcharge.view.cli import register as _register_view
 
 app = typer.Typer(
     name="uavcharge",
@@ -23,64 +37,6 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     add_completion=False,
 )
-out = Console(emoji=False)  # a name like ":a:" is text, not an emoji
-err = Console(stderr=True, emoji=False)
-
-
-def fail(message: str, code: int = 2) -> typer.Exit:
-    """Print one error line and return the exit to raise (code 2: bad input)."""
-    err.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True)
-    return typer.Exit(code)
-
-
-def parse_overrides(items: list[str]) -> dict[str, Any]:
-    """``key=value`` pairs; a value is read as one TOML value (numbers, booleans, lists,
-    tables) when it parses as one, else kept as the text itself (``policy.power=min-pa``)."""
-    overrides: dict[str, Any] = {}
-    for item in items:
-        key, sep, raw = item.partition("=")
-        if not sep or not key.strip():
-            raise ScenarioError(f"--set {item!r}: expected KEY=VALUE, e.g. fleet.n_mbs=10")
-        try:
-            parsed = tomllib.loads(f"v = {raw}")
-        except tomllib.TOMLDecodeError:
-            parsed = {}
-        except RecursionError:
-            raise ScenarioError(
-                f"--set {key.strip()}: the value nests arrays or tables too deeply"
-            ) from None
-        overrides[key.strip()] = parsed["v"] if parsed.keys() == {"v"} else raw
-    return overrides
-
-
-def load_plugins(plugins: list[str] | None) -> None:
-    """Import ``--plugin`` modules; a failure is bad input (exit 2)."""
-    from uavcharge.policies import PluginError
-    from uavcharge.policies import load_plugins as load
-
-    try:
-        load(plugins or [])
-    except PluginError as exc:
-        raise fail(str(exc)) from None
-
-
-def load_scenario(preset: str | None, scenario: Path | None, sets: list[str]) -> Scenario:
-    if preset and scenario:
-        raise ScenarioError("give either --preset or --scenario, not both")
-    base = Scenario.from_toml(scenario) if scenario else Scenario.preset(preset or "paper")
-    return base.with_overrides(parse_overrides(sets)) if sets else base
-
-
-PresetOpt = Annotated[str | None, typer.Option("--preset", "-p", help="Built-in scenario.")]
-ScenarioOpt = Annotated[Path | None, typer.Option("--scenario", "-s", help="Scenario TOML file.")]
-SetOpt = Annotated[list[str] | None, typer.Option("--set", help="Override, e.g. fleet.n_mbs=10.")]
-ViewOpt = Annotated[bool, typer.Option("--view", help="Also write view.html (see `show`).")]
-PluginOpt = Annotated[
-    list[str] | None,
-    typer.Option(
-        "--plugin", help="Module or .py file that registers policies (repeatable), see policies.md."
-    ),
-]
 
 
 @app.command()
@@ -271,12 +227,7 @@ def print_budget(sc: Scenario, seed: int) -> None:
     out.print(f"[bold]{escape(verdict)}[/]", highlight=False, soft_wrap=True)
 
 
-# The sweep and reproduction commands live with their packages; they need `app`.
-from uavcharge.bounds.cli import register as _register_bounds  # noqa: E402
-from uavcharge.reproduce import register as _register_reproduce  # noqa: E402
-from uavcharge.sweep.cli import register as _register_sweep  # noqa: E402
-from uavcharge.view.cli import register as _register_view  # noqa: E402
-
+# The sweep, reproduction, viewer and bound commands live with their packages.
 _register_sweep(app)
 _register_reproduce(app)
 _register_view(app)

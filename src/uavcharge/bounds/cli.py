@@ -11,6 +11,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
+from uavcharge.cli_common import fail, load_scenario
 from uavcharge.scenario import ScenarioError
 
 __all__ = ["register"]
@@ -37,7 +38,6 @@ def bound(
     from uavcharge.bounds.coverage import coverage_bound
     from uavcharge.bounds.lp import LpVerificationError
     from uavcharge.bounds.steady import steady_state_bound
-    from uavcharge.cli import fail, load_scenario
     from uavcharge.engine import Simulation, simulate
 
     if seed < 0:

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import numpy as np
 import typer
 
+from uavcharge.cli_common import fail
 from uavcharge.reproduce.experiments import (
     FIG6_HORIZON_S,
     FIG6_M,
@@ -209,8 +210,6 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Reproduce Sec. IV: figures, tables and REPORT.md beside the paper's numbers."""
         from rich.console import Console
-
-        from uavcharge.cli import fail  # late: uavcharge.cli imports this module
 
         extra = {"stage1": stage1 or [], "stage2": stage2 or [], "power": power or []}
         try:

@@ -13,6 +13,7 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
+from uavcharge.cli_common import fail
 from uavcharge.scenario import ScenarioError
 
 if TYPE_CHECKING:
@@ -238,6 +239,5 @@ def _connect_timeout(seconds: float | None) -> Iterator[None]:
 
 
 def _fail(message: str) -> None:
-    from uavcharge.cli import fail  # late: uavcharge.cli imports this module
 
     raise fail(message)

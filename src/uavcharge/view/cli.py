@@ -12,6 +12,8 @@ from typing import Annotated
 
 import typer
 
+from uavcharge.cli_common import fail
+
 __all__ = ["register"]
 
 RunDir = Annotated[Path, typer.Argument(help="Folder written by `uavcharge run --out`.")]
@@ -56,7 +58,6 @@ def register(app: typer.Typer) -> None:
 def _write(make: Callable[[], Path], path: Path) -> None:
     from rich.console import Console
 
-    from uavcharge.cli import fail  # late: uavcharge.cli imports this module
     from uavcharge.view.track import ViewError
 
     try:
