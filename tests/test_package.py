@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import importlib
 import json
 import subprocess
 import sys
+
+import pytest
 
 import uavcharge
 
@@ -85,3 +88,22 @@ def test_no_module_imports_the_command_line_that_uses_it() -> None:
                 f"{path.relative_to(src)}:{node.lineno}" for n in names if n == "uavcharge.cli"
             ]
     assert not found, found
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["uavcharge", "uavcharge.bounds", "uavcharge.reproduce", "uavcharge.sweep", "uavcharge.view"],
+)
+def test_a_lazy_package_offers_exactly_its_all(name: str) -> None:
+    """What the package imports on first use (its lazy_loader table) and what it says it
+    exports (``__all__``, which the API reference reads) are one list."""
+    pkg = importlib.import_module(name)
+    assert sorted(dir(pkg)) == sorted(pkg.__all__)
+    for attr in pkg.__all__:
+        assert getattr(pkg, attr) is not None, attr
+
+
+def test_the_command_line_loads_no_heavy_library() -> None:
+    """`uavcharge --help` registers every command without importing what they run."""
+    loaded = _modules_after("import uavcharge.cli")
+    assert not loaded & set(HEAVY), sorted(loaded & set(HEAVY))

@@ -7,8 +7,9 @@ Extension for Unmanned Aerial Vehicles", IEEE Access.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+import lazy_loader
 
 from uavcharge.scenario import PRESETS, Scenario, ScenarioError
 
@@ -48,34 +49,17 @@ __version__ = "0.1.0"
 
 # The rest is imported on first use: the engine and the policies bring numpy and scipy, and a
 # command that only reads a scenario (presets, validate) should not wait for them.
-_LAZY = {
-    "Budget": "uavcharge.budget",
-    "energy_budget": "uavcharge.budget",
-    "RunRecord": "uavcharge.io",
-    "load_run": "uavcharge.io",
-    "PolicyContext": "uavcharge.contract",
-    "PolicyError": "uavcharge.contract",
-    "PowerContext": "uavcharge.contract",
-    "Decision": "uavcharge.engine",
-    "Problem": "uavcharge.engine",
-    "Simulation": "uavcharge.engine",
-    "SimulationError": "uavcharge.engine",
-    "simulate": "uavcharge.engine",
-    "Ledger": "uavcharge.ledger",
-    "register_policy": "uavcharge.policies",
-    "DropEvent": "uavcharge.result",
-    "Result": "uavcharge.result",
-    "State": "uavcharge.state",
-}
-
-
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        value = getattr(importlib.import_module(_LAZY[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'uavcharge' has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted([*globals(), *_LAZY])
+__getattr__, __dir__, _ = lazy_loader.attach(
+    __name__,
+    submod_attrs={
+        "scenario": ["PRESETS", "Scenario", "ScenarioError"],  # imported above: in dir() too
+        "budget": ["Budget", "energy_budget"],
+        "contract": ["PolicyContext", "PolicyError", "PowerContext"],
+        "engine": ["Decision", "Problem", "Simulation", "SimulationError", "simulate"],
+        "io": ["RunRecord", "load_run"],
+        "ledger": ["Ledger"],
+        "policies": ["register_policy"],
+        "result": ["DropEvent", "Result"],
+        "state": ["State"],
+    },
+)

@@ -25,7 +25,7 @@ from uavcharge.cli_common import (
     load_scenario,
     out,
 )
-from uavcharge.reproduce import register as _register_reproduce
+from uavcharge.reproduce.cli import register as _register_reproduce
 from uavcharge.scenario import MAX_SEED, PRESETS, Scenario, ScenarioError
 from uavcharge.sweep.cli import register as _register_sweep
 from uavcharge.view.cli import register as _register_view

@@ -8,11 +8,18 @@ duals; ``exhaustive_optimum`` is the exact best of a tiny scenario, to measure t
 Formulation and proof: docs/bounds.md.
 """
 
-from uavcharge.bounds.coverage import CoverageBound, coverage_bound, intake_bound_s
-from uavcharge.bounds.flow import FlowRelaxation, Margin, Physics
-from uavcharge.bounds.lp import LinearProgram, LpBuilder, LpSolution, LpVerificationError
-from uavcharge.bounds.optimum import ExhaustiveOptimum, SearchTooLarge, exhaustive_optimum
-from uavcharge.bounds.steady import SteadyStateBound, steady_state_bound
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import lazy_loader
+
+if TYPE_CHECKING:
+    from uavcharge.bounds.coverage import CoverageBound, coverage_bound, intake_bound_s
+    from uavcharge.bounds.flow import FlowRelaxation, Margin, Physics
+    from uavcharge.bounds.lp import LinearProgram, LpBuilder, LpSolution, LpVerificationError
+    from uavcharge.bounds.optimum import ExhaustiveOptimum, SearchTooLarge, exhaustive_optimum
+    from uavcharge.bounds.steady import SteadyStateBound, steady_state_bound
 
 __all__ = [
     "CoverageBound",
@@ -31,3 +38,16 @@ __all__ = [
     "intake_bound_s",
     "steady_state_bound",
 ]
+
+# Imported on first use: the relaxation brings scipy and HiGHS, which `uavcharge --help`
+# does not need.
+__getattr__, __dir__, _ = lazy_loader.attach(
+    __name__,
+    submod_attrs={
+        "coverage": ["CoverageBound", "coverage_bound", "intake_bound_s"],
+        "flow": ["FlowRelaxation", "Margin", "Physics"],
+        "lp": ["LinearProgram", "LpBuilder", "LpSolution", "LpVerificationError"],
+        "optimum": ["ExhaustiveOptimum", "SearchTooLarge", "exhaustive_optimum"],
+        "steady": ["SteadyStateBound", "steady_state_bound"],
+    },
+)

@@ -6,8 +6,9 @@ and returns the results as a table; ``collect(out_dir)`` reads them back. See do
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+import lazy_loader
 
 from uavcharge.sweep.spec import SeedRange, SweepError, SweepSpec
 from uavcharge.sweep.tasks import Task, expand, task_id
@@ -47,28 +48,15 @@ __all__ = [
 
 # Imported on first use: the store and the tables bring pandas and pyarrow, which a Dask
 # worker unpickling a chunk (uavcharge.sweep.tasks) never needs.
-_LAZY = {
-    "FailedRunsError": "uavcharge.sweep.api",
-    "sweep": "uavcharge.sweep.api",
-    "collect": "uavcharge.sweep.table",  # not a module named collect: see tests/test_package.py
-    "paired_table": "uavcharge.sweep.compare",
-    "SweepInterrupted": "uavcharge.sweep.runner",
-    "SweepPreview": "uavcharge.sweep.runner",
-    "SweepReport": "uavcharge.sweep.runner",
-    "preview_sweep": "uavcharge.sweep.runner",
-    "run_sweep": "uavcharge.sweep.runner",
-    "SweepLocked": "uavcharge.sweep.store",
-    "SweepWriteError": "uavcharge.sweep.store",
-}
-
-
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        value = getattr(importlib.import_module(_LAZY[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'uavcharge.sweep' has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted([*globals(), *_LAZY])
+__getattr__, __dir__, _ = lazy_loader.attach(
+    __name__,
+    submod_attrs={
+        "spec": ["SeedRange", "SweepError", "SweepSpec"],  # imported above: in dir() too
+        "tasks": ["Task", "expand", "task_id"],
+        "api": ["FailedRunsError", "sweep"],
+        "table": ["collect"],  # not a module named collect: see tests/test_package.py
+        "compare": ["paired_table"],
+        "runner": ["SweepInterrupted", "SweepPreview", "SweepReport", "preview_sweep", "run_sweep"],
+        "store": ["SweepLocked", "SweepWriteError"],
+    },
+)

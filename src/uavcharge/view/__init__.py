@@ -5,9 +5,16 @@ The pictures are in their own modules, so that importing this package stays ligh
 :mod:`uavcharge.view.animation` (GIF / MP4); :mod:`uavcharge.plot` gathers them for notebooks.
 """
 
-from uavcharge.view.motion import ACTIVITIES, Scene, Trips, frame_times, scene, settled_s, trips
-from uavcharge.view.strips import Strips, strips
-from uavcharge.view.track import RunTrack, ViewError
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import lazy_loader
+
+if TYPE_CHECKING:
+    from uavcharge.view.motion import ACTIVITIES, Scene, Trips, frame_times, scene, settled_s, trips
+    from uavcharge.view.strips import Strips, strips
+    from uavcharge.view.track import RunTrack, ViewError
 
 __all__ = [
     "ACTIVITIES",
@@ -22,3 +29,13 @@ __all__ = [
     "strips",
     "trips",
 ]
+
+# Imported on first use: the tracks bring pandas, which `uavcharge --help` does not need.
+__getattr__, __dir__, _ = lazy_loader.attach(
+    __name__,
+    submod_attrs={
+        "motion": ["ACTIVITIES", "Scene", "Trips", "frame_times", "scene", "settled_s", "trips"],
+        "strips": ["Strips", "strips"],
+        "track": ["RunTrack", "ViewError"],
+    },
+)
