@@ -22,6 +22,7 @@ if TYPE_CHECKING:
     from uavcharge.policies import register_policy
     from uavcharge.result import DropEvent, Result
     from uavcharge.state import State
+    from uavcharge.summary import RunSummary, SummaryError
 
 __all__ = [
     "PRESETS",
@@ -35,11 +36,13 @@ __all__ = [
     "Problem",
     "Result",
     "RunRecord",
+    "RunSummary",
     "Scenario",
     "ScenarioError",
     "Simulation",
     "SimulationError",
     "State",
+    "SummaryError",
     "energy_budget",
     "load_run",
     "register_policy",
@@ -61,5 +64,6 @@ __getattr__, __dir__, _ = lazy_loader.attach(
         "policies": ["register_policy"],
         "result": ["DropEvent", "Result"],
         "state": ["State"],
+        "summary": ["RunSummary", "SummaryError"],
     },
 )

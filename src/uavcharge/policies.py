@@ -20,14 +20,14 @@ import importlib
 import importlib.util
 import re
 import sys
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from importlib.metadata import entry_points
 from pathlib import Path
-from typing import Literal, TypeVar, get_args
+from typing import Any, Literal, TypeVar, get_args
 
-from uavcharge.contract import AnyPolicy
-from uavcharge.matching import STAGE1, STAGE2
+from uavcharge.contract import AnyPolicy, PolicyContext
+from uavcharge.matching import STAGE1, STAGE2, MatchResult
 from uavcharge.power import POWER
 from uavcharge.scenario import Scenario, ScenarioError
 
@@ -51,7 +51,7 @@ ENTRY_POINT_GROUP = "uavcharge.policies"
 NAME = re.compile(r"^[a-z0-9][a-z0-9-]*$")
 REF = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")  # "package.module:attr"
 
-F = TypeVar("F", bound=Callable)
+F = TypeVar("F", bound=Callable[..., Any])
 
 
 class UnknownPolicyError(ScenarioError):
@@ -88,7 +88,7 @@ def _lookahead(kind: Kind) -> AnyPolicy:
     """The lookahead policy of ``kind``, imported on its first call: it builds on the bound's
     relaxation (uavcharge.bounds), a layer above this registry."""
 
-    def policy(inst, ctx):  # type: ignore[no-untyped-def]
+    def policy(inst: Any, ctx: PolicyContext) -> MatchResult:  # inst: the stage's instance
         from uavcharge import lookahead
 
         return getattr(lookahead, f"lookahead_{kind}")(inst, ctx)
@@ -101,7 +101,7 @@ def _lookahead(kind: Kind) -> AnyPolicy:
     return policy
 
 
-_BUILTIN: dict[Kind, dict[str, AnyPolicy]] = {
+_BUILTIN: dict[Kind, Mapping[str, AnyPolicy]] = {
     "stage1": {**STAGE1, "lookahead": _lookahead("stage1")},
     "stage2": {**STAGE2, "lookahead": _lookahead("stage2")},
     "power": POWER,
@@ -116,7 +116,7 @@ _entry_points_loaded = False
 def _check_kind(kind: str) -> Kind:
     if kind not in KINDS:
         raise PluginError(f"policy kind {kind!r} is not one of {list(KINDS)}")
-    return kind  # type: ignore[return-value]
+    return kind
 
 
 def register_policy(kind: str, name: str, *, replace: bool = False) -> Callable[[F], F]:

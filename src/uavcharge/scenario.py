@@ -56,7 +56,7 @@ SPEC_FLIGHT_TIME_S = 30 * 60.0  # Table I: flight time (max)
 MAX_SLOTS = 10_000_000  # power-control slots in the horizon
 MAX_MEMORY_BYTES = 16 * 2**30
 MAX_SEED = 2**63 - 1  # seeds are stored as int64
-KINDS = ("mbs", "charger")  # the two drone kinds
+KINDS: tuple[Literal["mbs", "charger"], ...] = ("mbs", "charger")  # the two drone kinds
 # Built-in stage-2 policies by what they allocate (RunSize): assignments, and those that are
 # MILPs with several plates per MBS drone (one plate: assignments too).
 MILP_STAGE2 = frozenset({"max-energy", "max-lifetime"})
@@ -82,8 +82,10 @@ def _real(
     default: float, lo: float, hi: float, unit: str, description: str, *, above: bool = False
 ) -> Any:
     """A finite float field in [lo, hi] (in (lo, hi] when ``above``)."""
-    low = {"gt": lo} if above else {"ge": lo}
-    return Field(default, **low, le=hi, allow_inf_nan=False, **_about(description, unit))
+    about = _about(description, unit)
+    if above:
+        return Field(default, gt=lo, le=hi, allow_inf_nan=False, **about)
+    return Field(default, ge=lo, le=hi, allow_inf_nan=False, **about)
 
 
 def _count(default: int, lo: int, hi: int, description: str) -> Any:
@@ -217,7 +219,11 @@ def _unset_copy(model: type[_Section], name: str, doc: str, skip: tuple[str, ...
     """``model`` with every field optional, default None ("not set"), ranges unchanged: one
     definition of each range serves the shared section and the per-kind one."""
     fields: dict[str, Any] = {
-        field: (info.annotation | None, FieldInfo.merge_field_infos(info, default=None))
+        # every field of a section is annotated (FieldInfo types annotation as optional)
+        field: (
+            info.annotation | None,  # type: ignore[operator]
+            FieldInfo.merge_field_infos(info, default=None),
+        )
         for field, info in model.model_fields.items()
         if field not in skip
     }
@@ -237,6 +243,7 @@ _AirframeFields = _unset_copy(
 )
 
 
+# _AirframeFields and PropulsionOverride are made by create_model, which mypy cannot follow
 class AirframeOverride(_AirframeFields):  # type: ignore[misc, valid-type]
     """``[mbs_drone]`` / ``[charger_drone]``: one kind's battery, speed, receiver, drop level
     and propulsion where they differ from ``[drone]`` and ``[propulsion]``; an unset field is
@@ -539,7 +546,7 @@ class Scenario(_Section):
                 raise ValueError(
                     f"initial.{kind}_soc_low={low} must not exceed {kind}_soc_high={high}"
                 )
-            drop = self.airframe(kind).drop_soc  # type: ignore[arg-type]
+            drop = self.airframe(kind).drop_soc
             if low <= drop:
                 raise ValueError(
                     f"initial.{kind}_soc_low={low} must be above {self._drop_name(kind)}={drop}"
@@ -577,7 +584,7 @@ class Scenario(_Section):
                         f"{geo.altitude_m:g}], the ground to map.altitude_m)"
                     )
         for kind in KINDS:
-            drop = self.airframe(kind).drop_soc  # type: ignore[arg-type]
+            drop = self.airframe(kind).drop_soc
             for i, soc in enumerate(getattr(lay, f"{kind}_soc")):
                 if soc <= drop:
                     raise ValueError(

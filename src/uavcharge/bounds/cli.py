@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 from rich.console import Console
@@ -53,7 +53,7 @@ def bound(
     except LpVerificationError as exc:
         # not bad input: the solver failed on a valid scenario (exit 1, no traceback)
         raise fail(f"the bound's LP was not solved: {exc}", code=1) from None
-    record: dict = {"coverage": cov.as_dict(), "steady_state": steady.as_dict()}
+    record: dict[str, Any] = {"coverage": cov.as_dict(), "steady_state": steady.as_dict()}
     if simulate_policy:
         reached = simulate(sc, seed).coverage_time_s
         p = sc.policy

@@ -15,6 +15,7 @@ stage-2 instance), never computed by physics of its own. The scales:
 from __future__ import annotations
 
 import math
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -83,7 +84,9 @@ class Observation:
         self.space = gym.spaces.flatten_space(dict_space) if self.flat else dict_space
 
     def __call__(self, obs: dict[str, F32]) -> dict[str, F32] | F32:
-        return gym.spaces.flatten(self.dict_space, obs) if self.flat else obs
+        if self.flat:  # flatten is typed for every kind of space; of a Dict of Boxes: one array
+            return cast(F32, gym.spaces.flatten(self.dict_space, obs))
+        return obs
 
 
 class Scales:
@@ -99,7 +102,7 @@ class Scales:
         self.eta2 = sc.airframe("charger").charge_efficiency * sc.airframe("mbs").charge_efficiency
         self.horizon_s = sc.n_units * sc.unit_time_s
 
-    def backlog(self, q_bits: NDArray) -> F32:
+    def backlog(self, q_bits: NDArray[Any]) -> F32:
         q = np.asarray(q_bits, dtype=np.float64)
         return (q / (q + self.backlog_ref_bits)).astype(np.float32)
 
@@ -146,7 +149,12 @@ class Scales:
         )  # fmt: skip
 
     def power(
-        self, q_bits: NDArray, soc: NDArray, alive: NDArray, phase: int, time_s: float
+        self,
+        q_bits: NDArray[Any],
+        soc: NDArray[Any],
+        alive: NDArray[Any],
+        phase: int,
+        time_s: float,
     ) -> dict[str, F32]:
         """The power observation at the start of a slot."""
         return {

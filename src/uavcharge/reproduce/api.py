@@ -129,7 +129,8 @@ def reproduce(
     records = run_tasks(todo, workers=workers, progress=progress, plugins=tuple(plugins))
     df = pd.DataFrame(records)
     t = build_tables(df)
-    run_s: dict[tuple, tuple[str, float]] = {}  # each distinct run once: its wall-clock time
+    # each distinct run once: its wall-clock time
+    run_s: dict[tuple[Any, ...], tuple[str, float]] = {}
     for task, rec in zip(todo, records, strict=True):
         run_s.setdefault(task.run_key, (task.experiment, float(rec.get("elapsed_s", 0.0))))
 

@@ -21,7 +21,7 @@ from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from uavcharge.sweep.chunks import chunks_of
 from uavcharge.sweep.progress import SweepProgress
@@ -253,7 +253,7 @@ def _run_on_dask(
         client.cancel([f for f in futures if not f.done()])
 
 
-def _outcome(future: Future, tasks: Sequence[Task]) -> list[RunResult]:
+def _outcome(future: Future[Any], tasks: Sequence[Task]) -> list[RunResult]:
     if future.status == "finished":
         return future.result()
     # The chunk itself never raises (run_task catches); this is Dask giving up on it, e.g.

@@ -94,10 +94,10 @@ class RunTrack:
             stage2_sent_j=result.stage2_sent_j,
             mbs_drop_s=_drop_times(events, result.mbs_pos_m.shape[0], "mbs"),
             charger_drop_s=_drop_times(events, result.charger_pos_m.shape[1], "charger"),
-            backlog_time_s=np.arange(n_q) * result.scenario.timing.slot_s,
+            backlog_time_s=np.arange(n_q, dtype=np.float64) * result.scenario.timing.slot_s,
             backlog_bits=result.backlog_bits.astype(np.float64),
             ledger=result.ledger.to_dict(),
-            summary=dict(result.summary),
+            summary=result.summary.to_dict(),
         )
 
     @classmethod
@@ -120,7 +120,7 @@ class RunTrack:
         mbs = _table(run.timeseries, "mbs", n_u + 1, n_m, d / "timeseries.parquet")
         events = run.events_frame()
 
-        def col(t: pd.DataFrame, name: str, n: int) -> NDArray:
+        def col(t: pd.DataFrame, name: str, n: int) -> NDArray[Any]:
             return column_values(t[name]).astype(float, copy=False).reshape(-1, n)
 
         def index(t: pd.DataFrame, name: str, n: int) -> IntArray:
@@ -140,10 +140,10 @@ class RunTrack:
             stage2_sent_j=col(chg, "sent_j", n_c)[:-1],
             mbs_drop_s=_drop_times(events, n_m, "mbs"),
             charger_drop_s=_drop_times(events, n_c, "charger"),
-            backlog_time_s=np.arange(n_u + 1) * sc.unit_time_s,
+            backlog_time_s=np.arange(n_u + 1, dtype=np.float64) * sc.unit_time_s,
             backlog_bits=col(mbs, "backlog_bits", n_m),
             ledger=run.ledger.to_dict(),
-            summary=run.summary,
+            summary=run.summary.to_dict(),
         )
 
     @classmethod
