@@ -51,6 +51,11 @@ Stage = Literal["stage1", "stage2"]
 PowerSlot = tuple[Array, PowerContext]  # (Q[t] [n_mbs], context) of one power-control slot
 
 
+# Built-ins' (stage-1, stage-2) statuses on an empty fleet's instances, by policies, time limit
+# and towers' plates: what Simulation._skip records for every unit time it does not run.
+_EMPTY_STATUS: dict[tuple[object, ...], tuple[str, ...]] = {}
+
+
 class SimulationError(RuntimeError):
     """An engine invariant failed, or the simulation was driven out of order."""
 
@@ -293,7 +298,6 @@ class Simulation:
         self._pending: Pending = "stage1" if n_u > 0 else None
         self._built: _Pending | None = None
         self._in_phase = False  # an advance_slots() generator is inside a phase
-        self._empty_status: tuple[str, str] | None = None  # built-ins' statuses, empty fleet
         self._compiled = compiled_pays()  # the built-in power loop compiled, this whole run
         self._record_boundary(0)
         self._elapsed_s = time.perf_counter() - started
@@ -510,15 +514,23 @@ class Simulation:
         term of an empty fleet is zero).
         """
         started = time.perf_counter()
-        if self._empty_status is None:
-            self._empty_status = tuple(
+        # The same built-ins on the same empty instances answer alike: once per process.
+        key = (
+            self._specs["stage1"].fn,
+            self._specs["stage2"].fn,
+            self.scenario.policy.solver_time_limit_s,
+            self.k.tower_plates.tobytes(),
+        )
+        status = _EMPTY_STATUS.get(key)
+        if status is None:
+            status = _EMPTY_STATUS[key] = tuple(
                 self._answer(build().problem, None).status
                 for build in (self._build_stage1, self._build_stage2)
             )
         u0, per_unit = self._unit, sum(self.k.phase_slots)
         n = to_unit - u0
-        self.rec_status1 += [self._empty_status[0]] * n
-        self.rec_status2 += [self._empty_status[1]] * n
+        self.rec_status1 += [status[0]] * n
+        self.rec_status2 += [status[1]] * n
         self.rec_charger_s1[u0:to_unit] = self.s.charger_energy_j
         self._out_of_service(n * per_unit)
         self._record_boundary(slice(u0 + 1, to_unit + 1))

@@ -154,7 +154,7 @@ def _useful(value: FloatArray, allowed: BoolArray, n_slots: int) -> tuple[BoolAr
     # argpartition puts the n_slots-th smallest at n_slots - 1 and nothing smaller after it
     kth = ranked[rows, part[:, n_slots - 1 : n_slots]]
     rest = ranked[rows, part[:, n_slots:]]
-    tied = bool(np.any((rest == kth) & np.isfinite(kth)))
+    tied = bool(((rest == kth) & np.isfinite(kth)).any())
     return useful, tied
 
 

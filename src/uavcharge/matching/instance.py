@@ -9,6 +9,7 @@ the field and what it expected; the arrays it holds are float64 / int64 numpy ar
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -38,6 +39,7 @@ SolveStatus = Literal["optimal", "feasible", "fallback", "heuristic"]
 
 INF = float("inf")
 _FLOAT_MAX = float(np.finfo(np.float64).max)  # the upper bound "inf" means finite
+_TINY = float(np.finfo(np.float64).tiny)
 # Energies may exceed capacities by this much relative rounding (an engine's E - e + e).
 CAPACITY_TOL = 1e-9
 
@@ -85,19 +87,18 @@ def _validate(inst: Any, checks: tuple[_Check, ...], sizes: dict[str, str]) -> N
     unit time); only a failure looks at the fields one by one.
     """
     kind = type(inst).__name__
-    defines = {name: axis for axis, name in sizes.items()}
+    fields, ranges = _plan(checks, tuple(sizes.items()))
     lengths: dict[str, tuple[int, ...]] = {}
-    groups: dict[tuple[float, float, bool], list[tuple[str, NDArray[Any]]]] = {}
-    for name, axes, lo, hi, lo_in in checks:
+    groups: list[list[tuple[str, NDArray[Any]]]] = [[] for _ in ranges]
+    for name, axes, integer, group, defines in fields:
         given = getattr(inst, name)
-        value = _array(kind, name, given, integer=isinstance(lo, int))
-        if name in defines:
+        value = _array(kind, name, given, integer)
+        if defines is not None:
             if value.ndim != 1:
                 raise InstanceError(
-                    f"{kind}.{name}: expected a 1-D array [{defines[name]}], "
-                    f"got shape {value.shape}"
+                    f"{kind}.{name}: expected a 1-D array [{defines}], got shape {value.shape}"
                 )
-            lengths[defines[name]] = value.shape
+            lengths[defines] = value.shape
         expected = lengths[axes[0]] if len(axes) == 1 else lengths[axes[0]] + lengths[axes[1]]
         if value.shape != expected:
             raise InstanceError(
@@ -105,8 +106,8 @@ def _validate(inst: Any, checks: tuple[_Check, ...], sizes: dict[str, str]) -> N
             )
         if value is not given:
             object.__setattr__(inst, name, value)
-        groups.setdefault((lo, hi, lo_in), []).append((name, value))
-    for (lo, hi, lo_in), members in groups.items():
+        groups[group].append((name, value))
+    for (lo, hi, lo_in), members in zip(ranges, groups, strict=True):
         arrays = [v for _, v in members]
         flat = arrays[0] if len(arrays) == 1 else np.concatenate([v.ravel() for v in arrays])
         if flat.size == 0:
@@ -121,6 +122,27 @@ def _validate(inst: Any, checks: tuple[_Check, ...], sizes: dict[str, str]) -> N
     if not 0.0 < phase < INF:
         raise InstanceError(f"{kind}.phase_s: expected a finite time > 0 s, got {phase!r}")
     object.__setattr__(inst, "phase_s", float(phase))
+
+
+_Field = tuple[str, tuple[str, ...], bool, int, str | None]  # name, axes, integer, range, defines
+
+
+@functools.cache
+def _plan(
+    checks: tuple[_Check, ...], sizes: tuple[tuple[str, str], ...]
+) -> tuple[tuple[_Field, ...], tuple[tuple[float, float, bool], ...]]:
+    """What :func:`_validate` does per field, worked out once per instance class: whether it
+    is an integer field, the index of its range among the distinct ranges (in order of first
+    use), and the axis it defines, if any."""
+    defines = {name: axis for axis, name in sizes}
+    ranges: list[tuple[float, float, bool]] = []
+    fields = []
+    for name, axes, lo, hi, lo_in in checks:
+        if (lo, hi, lo_in) not in ranges:
+            ranges.append((lo, hi, lo_in))
+        group = ranges.index((lo, hi, lo_in))
+        fields.append((name, axes, isinstance(lo, int), group, defines.get(name)))
+    return tuple(fields), tuple(ranges)
 
 
 def _array(kind: str, name: str, value: Any, integer: bool) -> NDArray[Any]:
@@ -255,13 +277,16 @@ def stage1_eligible(inst: Stage1Instance) -> BoolArray:
     return reach & afford
 
 
-def stage1_delivery_j(inst: Stage1Instance) -> FloatArray:
-    """[n_towers, n_chg] energy stored by the pair, eq. (3)-(4), 0 where not eligible."""
+def stage1_delivery_j(inst: Stage1Instance, eligible: BoolArray | None = None) -> FloatArray:
+    """[n_towers, n_chg] energy stored by the pair, eq. (3)-(4), 0 where not eligible.
+
+    ``eligible`` is ``stage1_eligible(inst)`` when the caller has it already.
+    """
     window = np.maximum(inst.phase_s - inst.travel_time_s, 0.0)
     arrived = inst.charger_energy_j[None, :] - inst.travel_energy_j
     room = np.maximum(inst.charger_capacity_j[None, :] - arrived, 0.0)
     delivered = np.minimum(inst.charge_rate_w * window, room)
-    return np.where(stage1_eligible(inst), delivered, 0.0)
+    return np.where(stage1_eligible(inst) if eligible is None else eligible, delivered, 0.0)
 
 
 def stage2_pair_limits(inst: Stage2Instance) -> tuple[BoolArray, FloatArray]:
@@ -312,9 +337,9 @@ def stage2_value(inst: Stage2Instance, send_j: FloatArray | float = 0.0) -> Floa
         value *= inst.mbs_eta[:, None] * inst.charger_eta[None, :]
         e_cmax = np.subtract(inst.charger_energy_j[None, :], inst.travel_energy_j)
         np.maximum(e_cmax, 0.0, out=e_cmax)
-        e_cmax /= np.maximum(inst.mbs_energy_j, np.finfo(float).tiny)[:, None]
+        e_cmax /= np.maximum(inst.mbs_energy_j, _TINY)[:, None]
         value *= e_cmax
-        if np.ndim(send_j) == 2:
+        if not isinstance(send_j, float) and np.ndim(send_j) == 2:
             value *= np.subtract(inst.charger_energy_j[None, :], send_j, out=e_cmax)
         else:
             value *= inst.charger_energy_j[None, :] - send_j

@@ -56,7 +56,7 @@ class Stage1Arrays:
     @cached_property
     def delivery(self) -> FloatArray:
         """stage1_delivery_j: energy each pair stores, eq. (4)."""
-        return stage1_delivery_j(self.inst)
+        return stage1_delivery_j(self.inst, self.eligible)
 
 
 class Stage2Arrays:
@@ -124,7 +124,7 @@ def stage2_objective(
     any other policy: received energy.
     """
     if policy == "paper":
-        matched = np.flatnonzero(assignment >= 0)
+        matched = (assignment >= 0).nonzero()[0]
         value = (arrays or Stage2Arrays(inst)).value0
         return float(value[assignment[matched], matched].sum())
     received = received_j(inst, assignment, send_j)
@@ -156,14 +156,14 @@ def verify_stage1(
         return problems
     rows, cols = pairs
     energy = np.asarray(result.energy_j, dtype=np.float64)
-    tol = REL_TOL * max(1.0, float(np.max(inst.charger_capacity_j, initial=0.0)))
+    tol = REL_TOL * max(1.0, float(inst.charger_capacity_j.max(initial=0.0)))
     bad = cols[~arrays.eligible[rows, cols]]
     problems += [
         f"charger {cn(j)} is matched to tower {rn(result.assignment[j])}, not eligible" for j in bad
     ]
-    delivered = np.zeros_like(energy)
+    delivered = np.zeros(energy.shape)
     delivered[cols] = arrays.delivery[rows, cols]
-    wrong = np.flatnonzero(np.abs(energy - delivered) > tol)
+    wrong = (np.abs(energy - delivered) > tol).nonzero()[0]
     problems += [
         f"eq. (4): charger {cn(j)} gets {energy[j]:.9g} J, the pair delivers {delivered[j]:.9g} J"
         for j in wrong
@@ -196,29 +196,29 @@ def verify_stage2(
         return problems
     rows, cols = pairs
     send = np.asarray(result.energy_j, dtype=np.float64)
-    scale = max(1.0, float(np.max(inst.mbs_capacity_j, initial=0.0)))
-    scale = max(scale, float(np.max(inst.charger_energy_j, initial=0.0)))
+    scale = max(1.0, float(inst.mbs_capacity_j.max(initial=0.0)))
+    scale = max(scale, float(inst.charger_energy_j.max(initial=0.0)))
     tol = REL_TOL * scale
     eligible, max_send = arrays.limits
     bad = cols[~eligible[rows, cols]]
     problems += [
         f"charger {cn(j)} is matched to MBS {rn(result.assignment[j])}, not eligible" for j in bad
     ]
-    limit = np.zeros_like(send)
+    limit = np.zeros(send.shape)
     limit[cols] = max_send[rows, cols]
-    for j in np.flatnonzero(send < -tol):
+    for j in (send < -tol).nonzero()[0]:
         problems.append(f"eq. (18): charger {cn(j)} sends {send[j]:.9g} J < 0")
     received = received_j(inst, result.assignment, send)
     room = inst.mbs_capacity_j - inst.mbs_energy_j
-    for i in np.flatnonzero(received > room + tol):
+    for i in (received > room + tol).nonzero()[0]:
         problems.append(
             f"eq. (14): MBS {rn(i)} receives {received[i]:.9g} J > room {room[i]:.9g} J"
         )
-    for j in np.flatnonzero(send > limit + tol):
+    for j in (send > limit + tol).nonzero()[0]:
         problems.append(
             f"pair limit (eq. 17): charger {cn(j)} sends {send[j]:.9g} J > {limit[j]:.9g}"
         )
-    for j in np.flatnonzero(send > inst.charger_energy_j + tol):
+    for j in (send > inst.charger_energy_j + tol).nonzero()[0]:
         problems.append(
             f"eq. (17): charger {cn(j)} sends more than its {inst.charger_energy_j[j]} J"
         )
@@ -262,17 +262,17 @@ def _check_common(
         ], None
     if a.dtype.kind not in "iu":  # np.issubdtype(a.dtype, np.integer), without its cost
         return [*problems, f"assignment dtype {a.dtype} is not integer"], None
-    out = np.flatnonzero((a < -1) | (a >= n_rows))
+    out = ((a < -1) | (a >= n_rows)).nonzero()[0]
     if out.size:
         return [*problems, *(f"charger {cn(j)}: row {a[j]} is out of range" for j in out)], None
-    if not np.all(np.isfinite(e)):
+    if not np.isfinite(e).all():
         problems.append("energy has non-finite entries")
-    cols = np.flatnonzero(a >= 0)
+    cols = (a >= 0).nonzero()[0]
     rows = a[cols]
     counts = np.bincount(rows, minlength=n_rows)
-    for r in np.flatnonzero(counts > plates):
+    for r in (counts > plates).nonzero()[0]:
         problems.append(f"eq. {plate_eq}: row {rn(r)} takes {counts[r]} > {plates[r]} plates")
-    for j in np.flatnonzero((a < 0) & (e != 0.0)):
+    for j in ((a < 0) & (e != 0.0)).nonzero()[0]:
         problems.append(f"unmatched charger {cn(j)} has energy {e[j]:.9g} J")
     return problems, (rows, cols)
 
