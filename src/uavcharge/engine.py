@@ -30,13 +30,7 @@ from uavcharge.ledger import Ledger
 from uavcharge.matching import MatchResult, Stage1Instance, Stage2Instance
 from uavcharge.matching.guard import Solution, finish
 from uavcharge.matching.verify import Stage1Arrays, Stage2Arrays, verify_stage1, verify_stage2
-from uavcharge.physics import (
-    flight_energy_j,
-    hover_power_w,
-    propulsion_power_w,
-    tower_charge_j,
-    trip,
-)
+from uavcharge.physics import hover_power_w, propulsion_power_w, tower_charge_j
 from uavcharge.policies import PolicySpec, check_scenario
 from uavcharge.power import PowerProblem, compiled_pays, serve, serve_builtin, serve_slots
 from uavcharge.result import DropEvent, Result
@@ -86,6 +80,15 @@ class _Kind:
             hover_w=hover_power_w(a.propulsion),
             propulsion=a.propulsion,
         )
+
+    def trip(self, distance_m: Array) -> tuple[Array, Array]:
+        """``physics.trip`` at cruise speed: its f_e is :attr:`fly_w`, worked out once."""
+        time_s = distance_m / self.speed_mps
+        return time_s, self.flight_j(time_s)
+
+    def flight_j(self, time_s: Array) -> Array:
+        """``physics.flight_energy_j`` of flights of ``time_s`` at cruise speed (eq. 8)."""
+        return self.fly_w * time_s
 
 
 @dataclass(frozen=True, slots=True)
@@ -203,7 +206,7 @@ class _Pending:
     """A built problem and the arrays the engine needs to apply its answer."""
 
     problem: Problem
-    t_fly: Array  # [n_rows, n_cols] flight time to each row (its energy: flight_energy_j)
+    t_fly: Array  # [n_rows, n_cols] flight time to each row (its energy: _Kind.flight_j)
     t_start: Array | None = None  # stage 2: slot-aligned transfer start
 
 
@@ -576,9 +579,7 @@ class Simulation:
         """Towers -> charging drones for u^c, eq. (2)-(4)."""
         k, s = self.k, self.s
         cols = s.charger_alive.nonzero()[0]
-        t_fly, e_fly = trip(
-            cdist(self.towers, s.charger_pos_m[cols]), k.chg.speed_mps, k.chg.propulsion
-        )
+        t_fly, e_fly = k.chg.trip(cdist(self.towers, s.charger_pos_m[cols]))
         n_t = self.towers.shape[0]
         inst = Stage1Instance(
             charger_energy_j=s.charger_energy_j[cols],
@@ -598,9 +599,7 @@ class Simulation:
         k, s, sc = self.k, self.s, self.scenario
         rows = s.mbs_alive.nonzero()[0]
         cols = s.charger_alive.nonzero()[0]
-        t_fly, e_fly = trip(
-            cdist(self.mbs_pos[rows], s.charger_pos_m[cols]), k.chg.speed_mps, k.chg.propulsion
-        )
+        t_fly, e_fly = k.chg.trip(cdist(self.mbs_pos[rows], s.charger_pos_m[cols]))
         # A transfer starts at the first slot boundary after arrival, so that within a slot
         # every drone's power is constant; the short wait is spent hovering.
         t_start = np.ceil(t_fly / k.slot_s - 1e-9) * k.slot_s
@@ -608,7 +607,7 @@ class Simulation:
         committed += k.chg.hover_w * (t_start - t_fly)
         if sc.policy.keep_return_energy:
             back = cdist(self.mbs_pos[rows], self.towers).min(axis=1)
-            committed += trip(back, k.chg.speed_mps, k.chg.propulsion)[1][:, None]
+            committed += k.chg.trip(back)[1][:, None]
         n_r, n_c = rows.size, cols.size
         rf_w = k.power.energy_j[s.level[rows]] / k.slot_s
         inst = Stage2Instance(
@@ -771,7 +770,7 @@ class Simulation:
         sel = (res.assignment >= 0).nonzero()[0]
         chg, tower = cols[sel], res.assignment[sel]
         # Physics from the state, not from the solver's report of it.
-        fly = flight_energy_j(t_fly[tower, sel], k.chg.speed_mps, k.chg.propulsion)
+        fly = k.chg.flight_j(t_fly[tower, sel])
         arrived = s.charger_energy_j[chg] - fly
         stored = tower_charge_j(
             k.tower_rate_w[tower], k.phase_s[0] - t_fly[tower, sel], k.chg.capacity_j - arrived
@@ -821,7 +820,7 @@ class Simulation:
         # An MBS drone that dropped mid-transfer takes no more energy; its charger keeps it.
         got = rx_w * np.clip(drop_at[mbs] - start, 0.0, window)
         sent = got / eta2
-        fly = flight_energy_j(t_fly[r, sel], k.chg.speed_mps, k.chg.propulsion)
+        fly = k.chg.flight_j(t_fly[r, sel])
         hover = k.chg.hover_w * (phase - t_fly[r, sel])
         s.charger_energy_j[chg] -= fly + hover + sent
         self.ledger.flight_j += float(fly.sum())
