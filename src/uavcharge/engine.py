@@ -945,7 +945,7 @@ class Simulation:
         net = -(k.mbs.hover_w * k.slot_s + rf)
         if received_j is not None:
             net = net + received_j
-        path = s.mbs_energy_j[None, :] + np.cumsum(net, axis=0)
+        path = s.mbs_energy_j[None, :] + net.cumsum(axis=0)
         below = (path <= k.mbs.reserve_j) & alive0[None, :]
         drops = below.any(axis=0)
         if drops.any():
@@ -985,7 +985,7 @@ class Simulation:
         self.ledger.transmit_j += float(rf_sum)
         new_e = s.mbs_energy_j + gain
         s.mbs_energy_j = np.where(alive0, new_e, s.mbs_energy_j)
-        over = np.flatnonzero(alive0 & (s.mbs_energy_j > k.mbs.capacity_j * (1 + 1e-9)))
+        over = (alive0 & (s.mbs_energy_j > k.mbs.capacity_j * (1 + 1e-9))).nonzero()[0]
         if over.size:
             raise SimulationError(
                 f"unit {unit}: MBS drone {over[0]} holds {s.mbs_energy_j[over[0]]:.9g} J, above "
@@ -1025,7 +1025,8 @@ class Simulation:
             return serve_builtin(spec.fn, prob, s.backlog_bits, arrivals, compiled=fast)
         live = alive0.nonzero()[0]
         levels = np.zeros(arrivals.shape, dtype=np.int64)
-        backlog = np.broadcast_to(s.backlog_bits, arrivals.shape).copy()
+        backlog = np.empty(arrivals.shape)
+        backlog[:] = s.backlog_bits  # frozen queues of the dropped drones
         if live.size:
             levels[:, live], backlog[:, live] = serve_builtin(
                 spec.fn, prob, s.backlog_bits[live], arrivals[:, live], compiled=fast
