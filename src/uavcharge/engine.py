@@ -581,7 +581,7 @@ class Simulation:
         cols = s.charger_alive.nonzero()[0]
         t_fly, e_fly = k.chg.trip(cdist(self.towers, s.charger_pos_m[cols]))
         n_t = self.towers.shape[0]
-        inst = Stage1Instance(
+        inst = Stage1Instance.from_state(
             charger_energy_j=s.charger_energy_j[cols],
             charger_capacity_j=np.full(cols.size, k.chg.capacity_j),
             charger_reserve_j=np.full(cols.size, k.chg.reserve_j),
@@ -610,7 +610,7 @@ class Simulation:
             committed += k.chg.trip(back)[1][:, None]
         n_r, n_c = rows.size, cols.size
         rf_w = k.power.energy_j[s.level[rows]] / k.slot_s
-        inst = Stage2Instance(
+        inst = Stage2Instance.from_state(
             mbs_energy_j=s.mbs_energy_j[rows],
             mbs_capacity_j=np.full(n_r, k.mbs.capacity_j),
             mbs_plates=np.full(n_r, sc.fleet.mbs_plates, dtype=np.int64),

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 
 import numpy as np
 import pytest
@@ -156,3 +157,25 @@ def test_paper_with_an_mbs_drone_at_zero_joules_is_finite_and_serves_it() -> Non
     assert 0 in result.assignment  # the drone at 0 J is served first
     for policy in STAGE2:
         assert math.isfinite(solve_stage2(empty, policy).objective), policy
+
+
+@pytest.mark.parametrize("stage", [1, 2])
+def test_from_state_equals_construction_and_checks_the_state_fields(stage: int) -> None:
+    if stage == 1:
+        inst = stage1_case(5, 2, 4, 2, ties=False)
+    else:
+        inst = stage2_case(5, 3, 4, 2, full=False, low=False)
+    fields = {f.name: getattr(inst, f.name) for f in dataclasses.fields(inst)}
+    built = type(inst).from_state(**fields)
+    assert all(getattr(built, f) is fields[f] for f in fields if f != "phase_s")
+    assert built.phase_s == inst.phase_s and built.shape == inst.shape
+    energy = "charger_energy_j" if stage == 1 else "mbs_energy_j"
+    for name, bad, fragment in [
+        (energy, -fields[energy], f"{energy}: expected a value in [0, inf)"),
+        (energy, fields[energy] * 0 + 1e12, f"{energy}: expected at most"),
+        ("travel_time_s", fields["travel_time_s"] * np.nan, "travel_time_s: expected a finite"),
+        ("travel_energy_j", fields["travel_energy_j"].T, "travel_energy_j: expected shape"),
+        ("phase_s", 0.0, "phase_s: expected a finite time > 0 s"),
+    ]:
+        with pytest.raises(InstanceError, match=re.escape(fragment)):
+            type(inst).from_state(**{**fields, name: bad})

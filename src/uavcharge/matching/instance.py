@@ -78,6 +78,29 @@ _STAGE2: tuple[_Check, ...] = (
     ("travel_energy_j", ("n_mbs", "n_chg"), 0.0, INF, True),
 )
 
+# The fields a simulator derives from its state each unit time (energies, flights, power draw);
+# the others are constants of a validated Scenario (capacities, efficiencies, plates, reserves,
+# rates). ``from_state`` checks these as construction does and takes the constants as given.
+_STAGE1_STATE = tuple(
+    c
+    for c in _STAGE1
+    if c[0] in ("charger_energy_j", "tower_plates", "travel_time_s", "travel_energy_j")
+)
+_STAGE2_STATE = tuple(
+    c
+    for c in _STAGE2
+    if c[0]
+    in ("mbs_energy_j", "mbs_power_w", "charger_energy_j", "travel_time_s", "travel_energy_j")
+)
+
+
+def _assemble(cls: type[Any], fields: dict[str, Any]) -> Any:
+    """The frozen dataclass ``cls`` with ``fields`` set, its ``__post_init__`` not run."""
+    inst = object.__new__(cls)
+    for name, value in fields.items():
+        object.__setattr__(inst, name, value)
+    return inst
+
 
 def _validate(inst: Any, checks: tuple[_Check, ...], sizes: dict[str, str]) -> None:
     """Convert and check every array field of ``inst`` in place (frozen: object.__setattr__).
@@ -212,6 +235,20 @@ class Stage1Instance:
         _within(kind, "charger_energy_j", self.charger_energy_j, "charger_capacity_j", cap)
         _within(kind, "charger_reserve_j", self.charger_reserve_j, "charger_capacity_j", cap)
 
+    @classmethod
+    def from_state(cls, **fields: Any) -> Stage1Instance:
+        """An instance a simulator builds each unit time, all fields float64 / int64 arrays of
+        the right shapes: the fields that follow its state (energies, travel, plates) are
+        checked as on construction, the scenario's constants (capacity, reserve, charge rate)
+        are taken as they are."""
+        inst = _assemble(cls, fields)
+        _validate(inst, _STAGE1_STATE, {"n_chg": "charger_energy_j", "n_towers": "tower_plates"})
+        cap = inst.charger_capacity_j
+        _within(
+            "Stage1Instance", "charger_energy_j", inst.charger_energy_j, "charger_capacity_j", cap
+        )
+        return inst
+
     @property
     def shape(self) -> tuple[int, int]:
         return self.travel_time_s.shape  # type: ignore[return-value]
@@ -245,6 +282,17 @@ class Stage2Instance:
         cap = self.mbs_capacity_j
         _within("Stage2Instance", "mbs_energy_j", self.mbs_energy_j, "mbs_capacity_j", cap)
         _within("Stage2Instance", "mbs_reserve_j", self.mbs_reserve_j, "mbs_capacity_j", cap)
+
+    @classmethod
+    def from_state(cls, **fields: Any) -> Stage2Instance:
+        """As :meth:`Stage1Instance.from_state`: energies, power draw and travel are checked,
+        the scenario's constants (capacities, efficiencies, plates, reserves, receive caps,
+        hold power) are taken as they are."""
+        inst = _assemble(cls, fields)
+        _validate(inst, _STAGE2_STATE, {"n_mbs": "mbs_energy_j", "n_chg": "charger_energy_j"})
+        cap = inst.mbs_capacity_j
+        _within("Stage2Instance", "mbs_energy_j", inst.mbs_energy_j, "mbs_capacity_j", cap)
+        return inst
 
     @property
     def shape(self) -> tuple[int, int]:
