@@ -29,9 +29,12 @@ def _serve(
 ) -> None:
     n_slots, n = arrivals.shape
     n_levels = bits.size
-    for i in range(n):
-        q = backlog0[i]
-        for t in range(n_slots):
+    queue = backlog0.copy()
+    # Slot by slot, and within a slot drone by drone: each drone's queue depends on its last
+    # slot only, so the drones of one slot overlap in the CPU; the arithmetic is the same.
+    for t in range(n_slots):
+        for i in range(n):
+            q = queue[i]
             level = 0 if rule != MAX_PA else n_levels - 1
             if rule == DPP:
                 # numpy's argmin: the first minimum, or the first NaN
@@ -50,6 +53,7 @@ def _serve(
                 left = 0.0
             q = left + arrivals[t, i]
             backlog[t, i] = q
+            queue[i] = q
 
 
 def serve_rule(
