@@ -974,7 +974,7 @@ class Simulation:
         else:
             # Nobody drops: w is 1 for the drones in service and 0 for the others, so its sum
             # is exact in any order and rf * w, net * w have the same terms as below.
-            in_service = radiates = np.broadcast_to(alive0, (n, n_m))
+            in_service = radiates = alive0[None, :]  # [1, n_m]: the same in every slot
             everyone = bool(alive0.all())
             w_sum = float(n * np.count_nonzero(alive0))
             rf_sum = (rf if everyone else np.where(in_service, rf, 0.0)).sum()
@@ -1004,11 +1004,12 @@ class Simulation:
         s.backlog_bits = backlog[-1].astype(float)
         s.level = np.where(alive0, levels[-1], s.level)
         newly = drops.nonzero()[0]
-        for i in newly:
-            self._drop("mbs", int(i), phase, unit, t0, float(drop_t[i]), self.slot)
-        self.ledger.lost_with_drops_j += float(s.mbs_energy_j[newly].sum())
-        s.mbs_energy_j[newly] = 0.0
-        s.mbs_alive[newly] = False
+        if newly.size:
+            for i in newly:
+                self._drop("mbs", int(i), phase, unit, t0, float(drop_t[i]), self.slot)
+            self.ledger.lost_with_drops_j += float(s.mbs_energy_j[newly].sum())
+            s.mbs_energy_j[newly] = 0.0
+            s.mbs_alive[newly] = False
         self.slot += n
         return drop_t
 
