@@ -55,8 +55,9 @@ def _formulate(inst: Stage1Instance, arrays: Stage1Arrays) -> tuple[FloatArray, 
     gap = inst.charger_capacity_j - inst.charger_energy_j
     allowed = arrays.eligible & (gap >= 0.0)[None, :]  # a negative weight never helps
     rank = np.zeros(gap.shape[0])
-    levels, inverse = np.unique(gap[gap > 0.0], return_inverse=True)
-    rank[gap > 0.0] = inverse + 1.0
+    positive = gap > 0.0
+    levels = np.unique(gap[positive])  # its inverse by searchsorted: half the time of unique's
+    rank[positive] = levels.searchsorted(gap[positive]) + 1.0
     n_match = max(1, min(int(inst.tower_plates.sum()), gap.shape[0]))
     # total <= n_match * (m (n_match + 1) + 1) * 2**bits must stay below 2**_EXACT_BITS
     bits = int(np.floor(_EXACT_BITS - np.log2(n_match * (levels.size * (n_match + 1) + 1))))
