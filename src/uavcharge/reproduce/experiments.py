@@ -10,17 +10,24 @@ flat record: the task's fields, scalars of the run, and the few arrays the figur
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from uavcharge.matching.baselines import GREEDY_PICKS, greedy_name
 from uavcharge.result import Result
 
+if TYPE_CHECKING:
+    from uavcharge.scenario import Scenario
+
 __all__ = [
+    "BOUND_M_QUICK",
+    "BOUND_SEEDS",
+    "BOUND_TOL_S",
     "EXTRACTORS",
     "FIG6_HORIZON_S",
     "FIG6_M",
@@ -61,6 +68,14 @@ SENSITIVITY_SEEDS = 10  # at most this many seeds per sensitivity variant
 # (their runs of the main policies are the main experiments' own, shared).
 READING_SEEDS = 10
 READINGS_FIG6_M = FIG6_M_QUICK
+
+# The bound section (issue 13): the coverage-time bound of every |M| of the Fig. 6 grid and
+# the lookahead policy's runs, on fewer seeds than Fig. 6 (a bound takes 15-90 s, a lookahead
+# run in stage 2 up to 25 s at |M| = 50: 9 s a unit time); the quick run keeps |M| = 5.
+BOUND_SEEDS, BOUND_SEEDS_QUICK = 1, 1
+LOOKAHEAD_S1_SEEDS = 2  # lookahead in stage 1 alone is cheap (0.07 s a decision)
+BOUND_M_QUICK = (5,)
+BOUND_TOL_S = 1.0  # the bound's bracket: its upper end is the bound, valid at any width
 
 STAGE1_POLICIES = ("proposed", "random", "greedy-worst", "greedy-best")
 STAGE2_POLICIES = ("paper", "greedy-best", "greedy-worst", "max-energy", "max-lifetime", "random")
@@ -146,7 +161,27 @@ def plan(seeds: int, quick: bool) -> list[Experiment]:
     # Table I's 25 MBS and 50 charging drones; the text's 50 / 25 too.
     fig5_fleets = {"table-i": {}, "text": {"fleet.n_mbs": 50, "fleet.n_chargers": 25}}
     reading_seeds = min(seeds, READING_SEEDS)
+    bound_seeds = BOUND_SEEDS_QUICK if quick else min(seeds, BOUND_SEEDS)
+    bound_m = BOUND_M_QUICK if quick else FIG6_M
     return [
+        # How far from the best possible: the bound of every (|M|, seed) of Fig. 6, and the
+        # lookahead policy run until its first MBS drop (its coverage-time; nothing later is
+        # read). First, as the longest runs, so that they start at once on the workers.
+        Experiment(
+            "bound", "paper-coverage", cov, "policy.stage2", ("lookahead",), "bound",
+            bound_seeds, sweep_key="fleet.n_mbs", sweep_values=bound_m,
+        ),
+        Experiment(
+            "lookahead", "paper-coverage", cov, "policy.stage2", ("lookahead",), "lookahead",
+            bound_seeds, sweep_key="fleet.n_mbs", sweep_values=bound_m,
+        ),
+        # lookahead in stage 1, max-lifetime in stage 2
+        Experiment(
+            "lookahead-s1", "paper-coverage", {**cov, "policy.stage2": "max-lifetime"},
+            "policy.stage1", ("lookahead",), "lookahead",
+            BOUND_SEEDS_QUICK if quick else min(seeds, LOOKAHEAD_S1_SEEDS),
+            sweep_key="fleet.n_mbs", sweep_values=bound_m,
+        ),
         # Fig. 4 / Table II: 25 charging drones, one tower with 4 plates; the stage-2 and power
         # policies are the paper's for every stage-1 policy, so only stage 1 differs.
         Experiment(
@@ -341,10 +376,69 @@ EXTRACTORS: Mapping[str, Callable[[Result], dict[str, Any]]] = MappingProxyType(
 )
 
 
+def bound_record(scenario: Scenario, seed: int) -> dict[str, Any]:
+    """The coverage-time bound of (scenario, seed) (bounds.coverage_bound), in unit times."""
+    from uavcharge.bounds import coverage_bound
+
+    bound = coverage_bound(scenario, seed, tol_s=BOUND_TOL_S)
+    unit_s = scenario.unit_time_s
+    return {
+        "elapsed_s": bound.solve_time_s,
+        "bound_units": bound.bound_s / unit_s,
+        "bound_censored": bound.censored,
+        "intake_bound_units": min(bound.intake_bound_s, bound.horizon_s) / unit_s,
+        "bound_solve_s": bound.solve_time_s,
+        "bound_lp_solves": bound.lp_solves,
+    }
+
+
+def lookahead_run(scenario: Scenario, seed: int) -> dict[str, Any]:
+    """A run until its first MBS drop, with the wall-clock time of every lookahead decision
+    (``Simulation.solver_time_s`` before and after it) and how many of them fell back to
+    their named built-in rule (status "fallback")."""
+    from uavcharge.engine import Simulation
+
+    started = time.perf_counter()
+    sim = Simulation(scenario, seed)
+    planned = [scenario.policy.stage1 == "lookahead", scenario.policy.stage2 == "lookahead"]
+    times: list[float] = []
+    while not sim.done and sim.state.mbs_alive.all():  # the first drop sets the coverage-time
+        for stage in (0, 1):
+            before = sim.solver_time_s
+            sim.advance()
+            if planned[stage]:
+                times.append(sim.solver_time_s - before)
+    result = sim.result()
+    statuses = [
+        s
+        for stage, status in enumerate((result.stage1_status, result.stage2_status))
+        if planned[stage]
+        for s in status
+    ]
+    return {
+        "coverage_units": result.coverage_time_s / scenario.unit_time_s,
+        "coverage_censored": result.coverage_censored,
+        "decision_s": np.asarray(times),
+        "decisions": len(statuses),
+        "fallbacks": statuses.count("fallback"),
+        "time_limit_s": scenario.policy.solver_time_limit_s,
+        "lookahead_units": scenario.policy.lookahead_units,
+        "elapsed_s": time.perf_counter() - started,
+    }
+
+
+# Tasks that are not one simulate() call.
+SPECIAL: Mapping[str, Callable[[Scenario, int], dict[str, Any]]] = MappingProxyType(
+    {"bound": bound_record, "lookahead": lookahead_run}
+)
+
+
 def run_task(task: Task) -> dict[str, Any]:
     """Simulate one task and return its record (picklable: plain values and numpy arrays)."""
     from uavcharge.engine import simulate
     from uavcharge.scenario import Scenario
 
     scenario = Scenario.preset(task.preset).with_overrides(dict(task.overrides))
+    if task.extract in SPECIAL:
+        return SPECIAL[task.extract](scenario, task.seed)
     return EXTRACTORS[task.extract](simulate(scenario, task.seed))
