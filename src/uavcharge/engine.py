@@ -45,8 +45,8 @@ Stage = Literal["stage1", "stage2"]
 PowerSlot = tuple[Array, PowerContext]  # (Q[t] [n_mbs], context) of one power-control slot
 
 
-# Built-ins' (stage-1, stage-2) statuses on an empty fleet's instances, by policies, time limit
-# and towers' plates: what Simulation._skip records for every unit time it does not run.
+# Built-ins' (stage-1, stage-2) statuses on an empty fleet's instances, by policies and scenario:
+# what Simulation._skip records for every unit time it does not run, worked out once a process.
 _EMPTY_STATUS: dict[tuple[object, ...], tuple[str, ...]] = {}
 
 
@@ -517,15 +517,12 @@ class Simulation:
         term of an empty fleet is zero).
         """
         started = time.perf_counter()
-        # The same built-ins on the same empty instances answer alike: once per process.
-        key = (
-            self._specs["stage1"].fn,
-            self._specs["stage2"].fn,
-            self.scenario.policy.solver_time_limit_s,
-            self.k.tower_plates.tobytes(),
-        )
+        # The same built-ins on the same scenario's empty instances answer alike.
+        key = (self._specs["stage1"].fn, self._specs["stage2"].fn, self.scenario)
         status = _EMPTY_STATUS.get(key)
         if status is None:
+            if len(_EMPTY_STATUS) >= 256:  # a sweep over many scenarios: keep a few
+                _EMPTY_STATUS.clear()
             status = _EMPTY_STATUS[key] = tuple(
                 self._answer(build().problem, None).status
                 for build in (self._build_stage1, self._build_stage2)
