@@ -13,6 +13,7 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
+from uavcharge.cli_common import fail
 from uavcharge.scenario import ScenarioError
 
 if TYPE_CHECKING:
@@ -130,10 +131,10 @@ def collect(
 
     With --vs: each --hue value's difference from it, paired by seed, for every metric.
     """
-    from uavcharge.sweep.collect import collect as collect_runs
     from uavcharge.sweep.columns import with_units
     from uavcharge.sweep.compare import default_hue, paired_table
     from uavcharge.sweep.store import SweepDir, atomic_write, writing
+    from uavcharge.sweep.table import collect as collect_runs
 
     if hue is not None and vs is None:
         _fail("--hue goes with --vs (the value of --hue to compare with)")
@@ -238,6 +239,5 @@ def _connect_timeout(seconds: float | None) -> Iterator[None]:
 
 
 def _fail(message: str) -> None:
-    from uavcharge.cli import fail  # late: uavcharge.cli imports this module
 
     raise fail(message)
