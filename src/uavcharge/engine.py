@@ -31,11 +31,9 @@ from uavcharge.matching import MatchResult, SolveStatus, Stage1Instance, Stage2I
 from uavcharge.matching.guard import Solution, finish
 from uavcharge.matching.verify import Stage1Arrays, Stage2Arrays, verify_stage1, verify_stage2
 from uavcharge.physics import (
-    flight_energy_j,
     hover_power_w,
     propulsion_power_w,
     tower_charge_j,
-    trip,
 )
 from uavcharge.policies import Kind, PolicySpec, check_scenario
 from uavcharge.power import PowerProblem, compiled_pays, serve, serve_builtin, serve_slots
@@ -49,6 +47,11 @@ Array = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 Stage = Literal["stage1", "stage2"]
 PowerSlot = tuple[Array, PowerContext]  # (Q[t] [n_mbs], context) of one power-control slot
+
+
+# Built-ins' (stage-1, stage-2) statuses on an empty fleet's instances, by policies and scenario:
+# what Simulation._skip records for every unit time it does not run, worked out once a process.
+_EMPTY_STATUS: dict[tuple[object, ...], tuple[str, ...]] = {}
 
 
 class SimulationError(RuntimeError):
@@ -81,6 +84,15 @@ class _Kind:
             hover_w=hover_power_w(a.propulsion),
             propulsion=a.propulsion,
         )
+
+    def trip(self, distance_m: Array) -> tuple[Array, Array]:
+        """``physics.trip`` at cruise speed: its f_e is :attr:`fly_w`, worked out once."""
+        time_s = distance_m / self.speed_mps
+        return time_s, self.flight_j(time_s)
+
+    def flight_j(self, time_s: Array) -> Array:
+        """``physics.flight_energy_j`` of flights of ``time_s`` at cruise speed (eq. 8)."""
+        return self.fly_w * time_s
 
 
 @dataclass(frozen=True, slots=True)
@@ -207,7 +219,7 @@ class _Pending:
     """A built problem and the arrays the engine needs to apply its answer."""
 
     problem: Problem
-    t_fly: Array  # [n_rows, n_cols] flight time to each row (its energy: flight_energy_j)
+    t_fly: Array  # [n_rows, n_cols] flight time to each row (its energy: _Kind.flight_j)
     t_start: Array | None = None  # stage 2: slot-aligned transfer start
 
 
@@ -302,7 +314,6 @@ class Simulation:
         self._pending: Pending = "stage1" if n_u > 0 else None
         self._built: _Pending | None = None
         self._in_phase = False  # an advance_slots() generator is inside a phase
-        self._empty_status: tuple[str, str] | None = None  # built-ins' statuses, empty fleet
         self._compiled = compiled_pays()  # the built-in power loop compiled, this whole run
         self._record_boundary(0)
         self._elapsed_s = time.perf_counter() - started
@@ -519,15 +530,20 @@ class Simulation:
         term of an empty fleet is zero).
         """
         started = time.perf_counter()
-        if self._empty_status is None:
-            self._empty_status = (
-                self._answer(self._build_stage1().problem, None).status,
-                self._answer(self._build_stage2().problem, None).status,
+        # The same built-ins on the same scenario's empty instances answer alike.
+        key = (self._specs["stage1"].fn, self._specs["stage2"].fn, self.scenario)
+        status = _EMPTY_STATUS.get(key)
+        if status is None:
+            if len(_EMPTY_STATUS) >= 256:  # a sweep over many scenarios: keep a few
+                _EMPTY_STATUS.clear()
+            status = _EMPTY_STATUS[key] = tuple(
+                self._answer(build().problem, None).status
+                for build in (self._build_stage1, self._build_stage2)
             )
         u0, per_unit = self._unit, sum(self.k.phase_slots)
         n = to_unit - u0
-        self.rec_status1 += [self._empty_status[0]] * n
-        self.rec_status2 += [self._empty_status[1]] * n
+        self.rec_status1 += [status[0]] * n
+        self.rec_status2 += [status[1]] * n
         self.rec_charger_s1[u0:to_unit] = self.s.charger_energy_j
         self._out_of_service(n * per_unit)
         self._record_boundary(slice(u0 + 1, to_unit + 1))
@@ -573,11 +589,9 @@ class Simulation:
         """Towers -> charging drones for u^c, eq. (2)-(4)."""
         k, s = self.k, self.s
         cols = s.charger_alive.nonzero()[0]
-        t_fly, e_fly = trip(
-            cdist(self.towers, s.charger_pos_m[cols]), k.chg.speed_mps, k.chg.propulsion
-        )
+        t_fly, e_fly = k.chg.trip(cdist(self.towers, s.charger_pos_m[cols]))
         n_t = self.towers.shape[0]
-        inst = Stage1Instance(
+        inst = Stage1Instance.from_state(
             charger_energy_j=s.charger_energy_j[cols],
             charger_capacity_j=np.full(cols.size, k.chg.capacity_j),
             charger_reserve_j=np.full(cols.size, k.chg.reserve_j),
@@ -595,9 +609,7 @@ class Simulation:
         k, s, sc = self.k, self.s, self.scenario
         rows = s.mbs_alive.nonzero()[0]
         cols = s.charger_alive.nonzero()[0]
-        t_fly, e_fly = trip(
-            cdist(self.mbs_pos[rows], s.charger_pos_m[cols]), k.chg.speed_mps, k.chg.propulsion
-        )
+        t_fly, e_fly = k.chg.trip(cdist(self.mbs_pos[rows], s.charger_pos_m[cols]))
         # A transfer starts at the first slot boundary after arrival, so that within a slot
         # every drone's power is constant; the short wait is spent hovering.
         t_start = np.ceil(t_fly / k.slot_s - 1e-9) * k.slot_s
@@ -605,10 +617,10 @@ class Simulation:
         committed += k.chg.hover_w * (t_start - t_fly)
         if sc.policy.keep_return_energy:
             back = cdist(self.mbs_pos[rows], self.towers).min(axis=1)
-            committed += trip(back, k.chg.speed_mps, k.chg.propulsion)[1][:, None]
+            committed += k.chg.trip(back)[1][:, None]
         n_r, n_c = rows.size, cols.size
         rf_w = k.power.energy_j[s.level[rows]] / k.slot_s
-        inst = Stage2Instance(
+        inst = Stage2Instance.from_state(
             mbs_energy_j=s.mbs_energy_j[rows],
             mbs_capacity_j=np.full(n_r, k.mbs.capacity_j),
             mbs_plates=np.full(n_r, sc.fleet.mbs_plates, dtype=np.int64),
@@ -771,7 +783,7 @@ class Simulation:
         sel = (res.assignment >= 0).nonzero()[0]
         chg, tower = cols[sel], res.assignment[sel]
         # Physics from the state, not from the solver's report of it.
-        fly = flight_energy_j(t_fly[tower, sel], k.chg.speed_mps, k.chg.propulsion)
+        fly = k.chg.flight_j(t_fly[tower, sel])
         arrived = s.charger_energy_j[chg] - fly
         stored = tower_charge_j(
             k.tower_rate_w[tower], k.phase_s[0] - t_fly[tower, sel], k.chg.capacity_j - arrived
@@ -824,7 +836,7 @@ class Simulation:
         # An MBS drone that dropped mid-transfer takes no more energy; its charger keeps it.
         got = rx_w * np.clip(drop_at[mbs] - start, 0.0, window)
         sent = got / eta2
-        fly = flight_energy_j(t_fly[r, sel], k.chg.speed_mps, k.chg.propulsion)
+        fly = k.chg.flight_j(t_fly[r, sel])
         hover = k.chg.hover_w * (phase - t_fly[r, sel])
         s.charger_energy_j[chg] -= fly + hover + sent
         self.ledger.flight_j += float(fly.sum())
@@ -948,7 +960,7 @@ class Simulation:
         net = -(k.mbs.hover_w * k.slot_s + rf)
         if received_j is not None:
             net = net + received_j
-        path = s.mbs_energy_j[None, :] + np.cumsum(net, axis=0)
+        path = s.mbs_energy_j[None, :] + net.cumsum(axis=0)
         below = (path <= k.mbs.reserve_j) & alive0[None, :]
         drops = below.any(axis=0)
         if drops.any():
@@ -977,7 +989,7 @@ class Simulation:
         else:
             # Nobody drops: w is 1 for the drones in service and 0 for the others, so its sum
             # is exact in any order and rf * w, net * w have the same terms as below.
-            in_service = radiates = np.broadcast_to(alive0, (n, n_m))
+            in_service = radiates = alive0[None, :]  # [1, n_m]: the same in every slot
             everyone = bool(alive0.all())
             w_sum = float(n * np.count_nonzero(alive0))
             rf_sum = (rf if everyone else np.where(in_service, rf, 0.0)).sum()
@@ -988,7 +1000,7 @@ class Simulation:
         self.ledger.transmit_j += float(rf_sum)
         new_e = s.mbs_energy_j + gain
         s.mbs_energy_j = np.where(alive0, new_e, s.mbs_energy_j)
-        over = np.flatnonzero(alive0 & (s.mbs_energy_j > k.mbs.capacity_j * (1 + 1e-9)))
+        over = (alive0 & (s.mbs_energy_j > k.mbs.capacity_j * (1 + 1e-9))).nonzero()[0]
         if over.size:
             raise SimulationError(
                 f"unit {unit}: MBS drone {over[0]} holds {s.mbs_energy_j[over[0]]:.9g} J, above "
@@ -1006,12 +1018,13 @@ class Simulation:
         self.rec_mbs_alive[self.slot + 1 : self.slot + n + 1] = in_service
         s.backlog_bits = backlog[-1].astype(float)
         s.level = np.where(alive0, levels[-1], s.level)
-        newly = np.flatnonzero(drops)
-        for i in newly:
-            self._drop("mbs", int(i), phase, unit, t0, float(drop_t[i]), self.slot)
-        self.ledger.lost_with_drops_j += float(s.mbs_energy_j[newly].sum())
-        s.mbs_energy_j[newly] = 0.0
-        s.mbs_alive[newly] = False
+        newly = drops.nonzero()[0]
+        if newly.size:
+            for i in newly:
+                self._drop("mbs", int(i), phase, unit, t0, float(drop_t[i]), self.slot)
+            self.ledger.lost_with_drops_j += float(s.mbs_energy_j[newly].sum())
+            s.mbs_energy_j[newly] = 0.0
+            s.mbs_alive[newly] = False
         self.slot += n
         return drop_t
 
@@ -1028,7 +1041,8 @@ class Simulation:
             return serve_builtin(spec.fn, prob, s.backlog_bits, arrivals, compiled=fast)
         live = alive0.nonzero()[0]
         levels = np.zeros(arrivals.shape, dtype=np.int64)
-        backlog = np.broadcast_to(s.backlog_bits, arrivals.shape).copy()
+        backlog = np.empty(arrivals.shape)
+        backlog[:] = s.backlog_bits  # frozen queues of the dropped drones
         if live.size:
             levels[:, live], backlog[:, live] = serve_builtin(
                 spec.fn, prob, s.backlog_bits[live], arrivals[:, live], compiled=fast

@@ -9,6 +9,7 @@ the field and what it expected; the arrays it holds are float64 / int64 numpy ar
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -38,6 +39,7 @@ SolveStatus = Literal["optimal", "feasible", "fallback", "heuristic"]
 
 INF = float("inf")
 _FLOAT_MAX = float(np.finfo(np.float64).max)  # the upper bound "inf" means finite
+_TINY = float(np.finfo(np.float64).tiny)
 # Energies may exceed capacities by this much relative rounding (an engine's E - e + e).
 CAPACITY_TOL = 1e-9
 
@@ -76,6 +78,29 @@ _STAGE2: tuple[_Check, ...] = (
     ("travel_energy_j", ("n_mbs", "n_chg"), 0.0, INF, True),
 )
 
+# The fields a simulator derives from its state each unit time (energies, flights, power draw);
+# the others are constants of a validated Scenario (capacities, efficiencies, plates, reserves,
+# rates). ``from_state`` checks these as construction does and takes the constants as given.
+_STAGE1_STATE = tuple(
+    c
+    for c in _STAGE1
+    if c[0] in ("charger_energy_j", "tower_plates", "travel_time_s", "travel_energy_j")
+)
+_STAGE2_STATE = tuple(
+    c
+    for c in _STAGE2
+    if c[0]
+    in ("mbs_energy_j", "mbs_power_w", "charger_energy_j", "travel_time_s", "travel_energy_j")
+)
+
+
+def _assemble(cls: type[Any], fields: dict[str, Any]) -> Any:
+    """The frozen dataclass ``cls`` with ``fields`` set, its ``__post_init__`` not run."""
+    inst = object.__new__(cls)
+    for name, value in fields.items():
+        object.__setattr__(inst, name, value)
+    return inst
+
 
 def _validate(inst: Any, checks: tuple[_Check, ...], sizes: dict[str, str]) -> None:
     """Convert and check every array field of ``inst`` in place (frozen: object.__setattr__).
@@ -85,19 +110,18 @@ def _validate(inst: Any, checks: tuple[_Check, ...], sizes: dict[str, str]) -> N
     unit time); only a failure looks at the fields one by one.
     """
     kind = type(inst).__name__
-    defines = {name: axis for axis, name in sizes.items()}
+    fields, ranges = _plan(checks, tuple(sizes.items()))
     lengths: dict[str, tuple[int, ...]] = {}
-    groups: dict[tuple[float, float, bool], list[tuple[str, NDArray[Any]]]] = {}
-    for name, axes, lo, hi, lo_in in checks:
+    groups: list[list[tuple[str, NDArray[Any]]]] = [[] for _ in ranges]
+    for name, axes, integer, group, defines in fields:
         given = getattr(inst, name)
-        value = _array(kind, name, given, integer=isinstance(lo, int))
-        if name in defines:
+        value = _array(kind, name, given, integer)
+        if defines is not None:
             if value.ndim != 1:
                 raise InstanceError(
-                    f"{kind}.{name}: expected a 1-D array [{defines[name]}], "
-                    f"got shape {value.shape}"
+                    f"{kind}.{name}: expected a 1-D array [{defines}], got shape {value.shape}"
                 )
-            lengths[defines[name]] = value.shape
+            lengths[defines] = value.shape
         expected = lengths[axes[0]] if len(axes) == 1 else lengths[axes[0]] + lengths[axes[1]]
         if value.shape != expected:
             raise InstanceError(
@@ -105,8 +129,8 @@ def _validate(inst: Any, checks: tuple[_Check, ...], sizes: dict[str, str]) -> N
             )
         if value is not given:
             object.__setattr__(inst, name, value)
-        groups.setdefault((lo, hi, lo_in), []).append((name, value))
-    for (lo, hi, lo_in), members in groups.items():
+        groups[group].append((name, value))
+    for (lo, hi, lo_in), members in zip(ranges, groups, strict=True):
         arrays = [v for _, v in members]
         flat = arrays[0] if len(arrays) == 1 else np.concatenate([v.ravel() for v in arrays])
         if flat.size == 0:
@@ -121,6 +145,27 @@ def _validate(inst: Any, checks: tuple[_Check, ...], sizes: dict[str, str]) -> N
     if not 0.0 < phase < INF:
         raise InstanceError(f"{kind}.phase_s: expected a finite time > 0 s, got {phase!r}")
     object.__setattr__(inst, "phase_s", float(phase))
+
+
+_Field = tuple[str, tuple[str, ...], bool, int, str | None]  # name, axes, integer, range, defines
+
+
+@functools.cache
+def _plan(
+    checks: tuple[_Check, ...], sizes: tuple[tuple[str, str], ...]
+) -> tuple[tuple[_Field, ...], tuple[tuple[float, float, bool], ...]]:
+    """What :func:`_validate` does per field, worked out once per instance class: whether it
+    is an integer field, the index of its range among the distinct ranges (in order of first
+    use), and the axis it defines, if any."""
+    defines = {name: axis for axis, name in sizes}
+    ranges: list[tuple[float, float, bool]] = []
+    fields = []
+    for name, axes, lo, hi, lo_in in checks:
+        if (lo, hi, lo_in) not in ranges:
+            ranges.append((lo, hi, lo_in))
+        group = ranges.index((lo, hi, lo_in))
+        fields.append((name, axes, isinstance(lo, int), group, defines.get(name)))
+    return tuple(fields), tuple(ranges)
 
 
 def _array(kind: str, name: str, value: Any, integer: bool) -> NDArray[Any]:
@@ -190,6 +235,20 @@ class Stage1Instance:
         _within(kind, "charger_energy_j", self.charger_energy_j, "charger_capacity_j", cap)
         _within(kind, "charger_reserve_j", self.charger_reserve_j, "charger_capacity_j", cap)
 
+    @classmethod
+    def from_state(cls, **fields: Any) -> Stage1Instance:
+        """An instance a simulator builds each unit time, all fields float64 / int64 arrays of
+        the right shapes: the fields that follow its state (energies, travel, plates) are
+        checked as on construction, the scenario's constants (capacity, reserve, charge rate)
+        are taken as they are."""
+        inst = _assemble(cls, fields)
+        _validate(inst, _STAGE1_STATE, {"n_chg": "charger_energy_j", "n_towers": "tower_plates"})
+        cap = inst.charger_capacity_j
+        _within(
+            "Stage1Instance", "charger_energy_j", inst.charger_energy_j, "charger_capacity_j", cap
+        )
+        return inst
+
     @property
     def shape(self) -> tuple[int, int]:
         return self.travel_time_s.shape
@@ -224,6 +283,17 @@ class Stage2Instance:
         _within("Stage2Instance", "mbs_energy_j", self.mbs_energy_j, "mbs_capacity_j", cap)
         _within("Stage2Instance", "mbs_reserve_j", self.mbs_reserve_j, "mbs_capacity_j", cap)
 
+    @classmethod
+    def from_state(cls, **fields: Any) -> Stage2Instance:
+        """As :meth:`Stage1Instance.from_state`: energies, power draw and travel are checked,
+        the scenario's constants (capacities, efficiencies, plates, reserves, receive caps,
+        hold power) are taken as they are."""
+        inst = _assemble(cls, fields)
+        _validate(inst, _STAGE2_STATE, {"n_mbs": "mbs_energy_j", "n_chg": "charger_energy_j"})
+        cap = inst.mbs_capacity_j
+        _within("Stage2Instance", "mbs_energy_j", inst.mbs_energy_j, "mbs_capacity_j", cap)
+        return inst
+
     @property
     def shape(self) -> tuple[int, int]:
         return self.travel_time_s.shape
@@ -255,13 +325,16 @@ def stage1_eligible(inst: Stage1Instance) -> BoolArray:
     return reach & afford
 
 
-def stage1_delivery_j(inst: Stage1Instance) -> FloatArray:
-    """[n_towers, n_chg] energy stored by the pair, eq. (3)-(4), 0 where not eligible."""
+def stage1_delivery_j(inst: Stage1Instance, eligible: BoolArray | None = None) -> FloatArray:
+    """[n_towers, n_chg] energy stored by the pair, eq. (3)-(4), 0 where not eligible.
+
+    ``eligible`` is ``stage1_eligible(inst)`` when the caller has it already.
+    """
     window = np.maximum(inst.phase_s - inst.travel_time_s, 0.0)
     arrived = inst.charger_energy_j[None, :] - inst.travel_energy_j
     room = np.maximum(inst.charger_capacity_j[None, :] - arrived, 0.0)
     delivered = np.minimum(inst.charge_rate_w * window, room)
-    return np.where(stage1_eligible(inst), delivered, 0.0)
+    return np.where(stage1_eligible(inst) if eligible is None else eligible, delivered, 0.0)
 
 
 def stage2_pair_limits(inst: Stage2Instance) -> tuple[BoolArray, FloatArray]:
@@ -312,9 +385,9 @@ def stage2_value(inst: Stage2Instance, send_j: FloatArray | float = 0.0) -> Floa
         value *= inst.mbs_eta[:, None] * inst.charger_eta[None, :]
         e_cmax = np.subtract(inst.charger_energy_j[None, :], inst.travel_energy_j)
         np.maximum(e_cmax, 0.0, out=e_cmax)
-        e_cmax /= np.maximum(inst.mbs_energy_j, np.finfo(float).tiny)[:, None]
+        e_cmax /= np.maximum(inst.mbs_energy_j, _TINY)[:, None]
         value *= e_cmax
-        if np.ndim(send_j) == 2:
+        if not isinstance(send_j, float) and np.ndim(send_j) == 2:
             value *= np.subtract(inst.charger_energy_j[None, :], send_j, out=e_cmax)
         else:
             value *= inst.charger_energy_j[None, :] - send_j
