@@ -21,10 +21,20 @@ import pandas as pd
 
 from uavcharge.bounds.coverage import coverage_bound
 from uavcharge.bounds.optimum import exhaustive_optimum
+from uavcharge.bounds.reserve import reserve_best
 from uavcharge.engine import Simulation, simulate
 from uavcharge.scenario import Scenario
 
-__all__ = ["POLICY_GRID", "best_policy", "fig6", "policy_coverage", "tightness", "tiny_cases"]
+__all__ = [
+    "POLICY_GRID",
+    "RESERVE_SPREADS_J",
+    "best_policy",
+    "fig6",
+    "policy_coverage",
+    "reserve",
+    "tightness",
+    "tiny_cases",
+]
 
 # The policies compared with the bound: Fig. 6's stage-2 set under two stage-1 and two power
 # policies (min PA draws least, the others are the paper's).
@@ -35,6 +45,9 @@ POLICY_GRID: tuple[tuple[str, str, str], ...] = tuple(
         ("dpp", "min-pa"),
     )
 )
+
+# The reserve schedule's spreads (bounds.reserve): a few unit draws of an MBS drone (21 kJ).
+RESERVE_SPREADS_J = (10e3, 20e3, 30e3, 40e3, 50e3, 60e3)
 
 # Tiny scenarios: short phases, small batteries and a small map, so that the first drop comes
 # after a few unit times and every decision tree stays small.
@@ -161,14 +174,44 @@ def fig6(
     return pd.DataFrame(rows)
 
 
+def reserve(
+    m_values: Iterable[int],
+    seeds: Iterable[int],
+    horizon_s: float,
+    out_csv: Path | None = None,
+    spreads_j: Iterable[float] = RESERVE_SPREADS_J,
+) -> pd.DataFrame:
+    """Bound and the reserve schedule (best over ``spreads_j``, min PA) on the Fig. 6 grid,
+    one row per (|M|, seed); rows are appended to ``out_csv`` as they come."""
+    base = Scenario.preset("paper-coverage").with_overrides(
+        {"timing.horizon_s": horizon_s, "policy.power": "min-pa"}
+    )
+    rows = []
+    for m, seed in itertools.product(m_values, seeds):
+        sc = base.with_overrides({"fleet.n_mbs": m})
+        b = coverage_bound(sc, seed, tol_s=1.0)
+        cov, spread = reserve_best(sc, seed, spreads_j)
+        row = {
+            "n_mbs": m,
+            "seed": seed,
+            "bound_units": b.bound_s / sc.unit_time_s,
+            "reserve_units": cov / sc.unit_time_s,
+            "reserve_spread_kj": spread / 1e3,
+            "reserve_pct_of_bound": 100.0 * cov / b.bound_s,
+        }
+        rows.append(row)
+        _append(out_csv, row)
+    return pd.DataFrame(rows)
+
+
 def main(argv: list[str] | None = None) -> None:
     from uavcharge.reproduce.experiments import FIG6_HORIZON_S, FIG6_M  # the script's defaults
 
     parser = argparse.ArgumentParser(prog="python -m uavcharge.bounds.study")
-    parser.add_argument("study", choices=("tightness", "fig6"))
+    parser.add_argument("study", choices=("tightness", "fig6", "reserve"))
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--seeds", type=int, default=None)
-    parser.add_argument("--m", type=str, default=None, help="fig6: comma-separated |M| values")
+    parser.add_argument("--m", type=str, default=None, help="comma-separated |M| values")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     if args.study == "tightness":
@@ -176,7 +219,9 @@ def main(argv: list[str] | None = None) -> None:
     else:
         m_values = [int(x) for x in args.m.split(",")] if args.m else FIG6_M
         seeds = range(args.seeds or 20)
-        frame = fig6(m_values, seeds, FIG6_HORIZON_S, args.out / "fig6_bound.csv")
+        study = fig6 if args.study == "fig6" else reserve
+        out = args.out / ("fig6_bound.csv" if args.study == "fig6" else "reserve.csv")
+        frame = study(m_values, seeds, FIG6_HORIZON_S, out)
     print(frame.to_string(index=False))
 
 
