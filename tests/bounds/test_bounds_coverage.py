@@ -175,26 +175,3 @@ def test_no_policy_outlasts_the_bound(
         run = sc.with_overrides({"policy.stage1": s1, "policy.stage2": s2, "policy.power": pw})
         cov = simulate(run, seed).coverage_time_s
         assert cov <= b.bound_s, (s1, s2, pw, cov, b)
-
-
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(sc=tiny_scenarios(), seed=st.integers(0, 2**16), exact=st.integers(2, 3))
-def test_unpooled_units_keep_the_bound_valid_and_never_loosen_it(
-    sc: Scenario, seed: int, exact: int
-) -> None:
-    """Per-pair serves and per-drone positions (exact_units) only add rows: the bound is no
-    larger than the pooled one (up to the search's bracket) and still above every policy."""
-    pooled = coverage_bound(sc, seed, tol_s=0.1)
-    b = coverage_bound(sc, seed, tol_s=0.1, exact_units=exact)
-    assert b.bound_s <= pooled.bound_s + 0.1
-    for s1, s2 in (("proposed", "max-lifetime"), ("greedy-best", "paper")):
-        run = sc.with_overrides(
-            {"policy.stage1": s1, "policy.stage2": s2, "policy.power": "min-pa"}
-        )
-        assert simulate(run, seed).coverage_time_s <= b.bound_s
-
-
-def test_exact_units_must_be_positive() -> None:
-    sc = Scenario.preset("paper").with_overrides({"fleet.n_mbs": 1, "fleet.n_chargers": 1})
-    with pytest.raises(ValueError, match="exact_units=0"):
-        coverage_bound(sc, 0, exact_units=0)

@@ -62,13 +62,11 @@ def coverage_bound(
     seed: int = 0,
     state: State | None = None,
     tol_s: float = 1e-2,
-    exact_units: int = 1,
 ) -> CoverageBound:
     """The smallest T (within ``tol_s``) at which the relaxation proves an MBS drop.
 
     ``state`` defaults to (scenario, seed)'s initial layout and energies; a later state gives
-    the bound on the time left from it (its ``time_s`` is added). ``exact_units``: unit times
-    with per-pair serves and per-drone positions (docs/bounds.md §3.5; 1: unit 0 only).
+    the bound on the time left from it (its ``time_s`` is added).
     """
     started = time.perf_counter()
     phys = Physics.of(scenario)
@@ -77,7 +75,7 @@ def coverage_bound(
     horizon = scenario.n_units * u - st.time_s
     crude = intake_bound_s(phys, st)
     cap_s = min(crude, horizon)
-    search = _Search(phys, st, exact_units)
+    search = _Search(phys, st)
     # ---- unit boundaries: z(n u) >= 0 at lo_n, proved < 0 (or past the cap) at hi_n
     lo_n, lo_z = 0, float((st.mbs_energy_j - phys.reserve_j).min())
     hi_n = max(1, math.ceil(cap_s / u - 1e-12))
@@ -119,15 +117,15 @@ def coverage_bound(
 class _Search:
     """Models by unit count (built on demand, the last one kept warm) and their margins."""
 
-    def __init__(self, phys: Physics, state: State, exact_units: int = 1) -> None:
-        self.phys, self.state, self.exact_units = phys, state, exact_units
+    def __init__(self, phys: Physics, state: State) -> None:
+        self.phys, self.state = phys, state
         self.model: FlowRelaxation | None = None
         self.solves = 0
         self.columns = self.rows = 0
 
     def margin(self, n_units: int, t_s: float) -> Margin:
         if self.model is None or self.model.n_units != n_units:
-            self.model = FlowRelaxation(self.phys, self.state, n_units, self.exact_units)
+            self.model = FlowRelaxation(self.phys, self.state, n_units)
             rows, cols = self.model.lp.shape
             self.rows, self.columns = max(self.rows, rows), max(self.columns, cols)
         self.solves += 1

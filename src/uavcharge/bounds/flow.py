@@ -140,18 +140,14 @@ class Margin:
 class FlowRelaxation:
     """The relaxation from ``state`` over ``n_units`` unit times; query it with :meth:`margin`."""
 
-    def __init__(self, phys: Physics, state: State, n_units: int, exact_units: int = 1) -> None:
+    def __init__(self, phys: Physics, state: State, n_units: int) -> None:
         if n_units < 1:
             raise ValueError(f"n_units={n_units} must be at least 1")
         if state.pending != "stage1":
             raise ValueError("the state must be at a unit time's start (pending stage 1)")
         if not np.all(state.mbs_alive):
             raise ValueError("every MBS drone must be in service at the start")
-        if exact_units < 1:
-            raise ValueError(f"exact_units={exact_units} must be at least 1")
         self.phys, self.state, self.n_units = phys, state, n_units
-        # unit times with per-pair serves and per-drone positions (docs/bounds.md §3.5)
-        self.exact_units = min(exact_units, n_units)
         self.cols: dict[str, NDArray[np.int64]] = {}
         self.rows: dict[str, NDArray[np.int64]] = {}
         self.lp = self._build()
@@ -410,197 +406,10 @@ class FlowRelaxation:
         w["Z2"] = b.rows(nm, [(mm[1:], 1.0), (zz, -1.0)])
         w["ZP1"] = b.rows(nm, [(mm[:-1], 1.0), (zz, -1.0)])
         w["ZP2"] = b.rows(nm, [(a, 1.0), (r, 0.0), (zz, -1.0)])
-        if self.exact_units > 1:
-            self._unpool(b, g, ub_start, ub_s1)
         b.maximize(z)
         self._theta_unit = -1
         self._layout: tuple[int, bool, bool] | None = None
         return b.build()
-
-    def _unpool(self, b: LpBuilder, g: dict[str, Array], ub_start: Array, ub_s1: Array) -> None:
-        """Per-pair serves and per-drone positions for unit times 0 .. K-1 (docs/bounds.md §3.5).
-
-        Rows added to the pooled model (which stays as it is, its rows implied): where each
-        airborne drone is at a unit's start (at MBS drone i, where it served last, or at its
-        starting point if it never moved), its stage-1 flight from there, and its stage-2
-        serves pair by pair, linked to the pooled columns by equalities.
-        """
-        p, s, v, w = self.phys, self.state, self.cols, self.rows
-        kx = self.exact_units
-        alive = s.charger_alive
-        p0 = s.charger_pos_m[alive]
-        landed0 = s.charger_landed[alive]
-        mbs, towers = s.mbs_pos_m, s.tower_pos_m
-        c, m, k = p0.shape[0], mbs.shape[0], towers.shape[0]
-        sp_, fly, hover, uc, um = p.speed_mps, p.fly_w, p.hover_w, p.uc_s, p.um_s
-        res, eta2, cpl = p.reserve_j, p.eta2, p.rx_cap_w / p.mbs_plates
-        lands = not p.idle_hovers
-        idle_w = hover if p.idle_hovers else 0.0
-        # locations l = 0 .. M-1: at MBS drone l; l = M: the drone's starting point
-        t_mt = cdist(mbs, towers) / sp_
-        t_mt = np.minimum(t_mt, ground_time_s(mbs, towers, sp_, lands))  # [M, K]
-        t_st = np.minimum(cdist(p0, towers) / sp_, ground_time_s(p0, towers, sp_, lands))
-        t_lk = np.concatenate([np.broadcast_to(t_mt, (c, m, k)), t_st[:, None]], axis=1)
-        # a move to i comes from another MBS drone or from the drone's starting point
-        d_mm = cdist(mbs, mbs) / sp_
-        np.fill_diagonal(d_mm, np.inf)
-        t_si = cdist(p0, mbs) / sp_
-        if lands:
-            ground = p0.copy()
-            ground[:, 2] = 0.0
-            t_si = np.minimum(t_si, cdist(ground, mbs) / sp_)
-        t_si = np.where(landed0[:, None], np.inf, t_si)
-        t_mv = np.minimum(np.minimum(d_mm.min(axis=0, initial=np.inf)[None], t_si), um)  # [C, M]
-        w_mv = um - slot_start_s(t_mv, p.slot_s)  # [C, M]
-        w_l2, cost_l2 = tower_legs(p, cdist(mbs, towers) / sp_)  # [K, M]
-        back = g["back"]  # [M]
-        n1 = kx - 1  # exact unit times after unit 0
-        a_cost = min(hover, fly) * um  # an airborne serve costs at least this (as pooled)
-        # ---- columns
-        start_ok = np.r_[np.ones(m), 0.0][None, :] * np.ones((c, 1))
-        start_ok[:, m] = ~landed0
-        X = v["X"] = b.var((n1, c, m + 1), 0.0, np.broadcast_to(start_ok, (n1, c, m + 1)))
-        H1 = v["H1"] = b.var((n1, c, m + 1))
-        ok_f = (t_lk < uc)[None] & (ub_start[1:kx, :, None, None] - fly * t_lk[None] > res)
-        F = v["F"] = b.var((n1, c, m + 1, k), 0.0, ok_f * 1.0)
-        t_lk = np.minimum(t_lk, uc)  # finite coefficients (those columns are fixed at 0)
-        H2 = v["H2"] = b.var((n1, c, m + 1))
-        spare = ub_s1[1:kx, :, None] - a_cost - res - back[None, None, :]  # [n1, C, M]
-        ok_s = spare > 0
-        Sst = v["Sst"] = b.var((n1, c, m), 0.0, ok_s * 1.0)
-        Smv = v["Smv"] = b.var((n1, c, m), 0.0, ok_s * (w_mv > 0)[None] * 1.0)
-        Rp = v["Rp"] = b.var((n1, c, m), 0.0, cpl * um)
-        spare_y = ub_s1[:kx, :, None, None] - cost_l2[None, None] - res - back  # [kx, C, K, M]
-        ok_y = (spare_y > 0) & (w_l2 > 0)[None, None]
-        Y = v["Y"] = b.var((kx, c, k, m), 0.0, ok_y * 1.0)
-        Ry = v["Ry"] = b.var((kx, c, m), 0.0, cpl * um)
-        av, ha1, ha2, ca, cl, q = v["A"], v["hA1"], v["hA2"], v["cA"], v["cL"], v["q"]
-        e, bb, sa, sl, ra, rl = v["e"], v["b"], v["S"], v["SL"], v["RA"], v["RL"]
-        pa, pst, pl, ma, ml, s0 = v["P"], v["Pst"], v["PL"], v["rA"], v["rL"], v["s0"]
-        eq = {"lo": 0.0, "hi": 0.0}
-        # ---- tower serves per pair, unit times 0 .. K-1
-        w["XSL"] = b.rows((kx, c, k), [(sl[:kx], 1.0), (Y, -1.0)], **eq)
-        w["XPL"] = b.rows((kx, m, k), [(pl[:kx], 1.0), (Y.transpose(0, 3, 2, 1), -1.0)], **eq)
-        w["XRY"] = b.rows(
-            (kx, c, m),
-            [(Ry, 1.0), (Y.transpose(0, 1, 3, 2), -cpl * np.maximum(w_l2, 0.0).T)],
-            hi=0.0,
-        )
-        w["XAFY"] = b.rows(
-            (kx, c, m),
-            [
-                (Ry, 1.0),
-                (Y.transpose(0, 1, 3, 2), -eta2 * np.maximum(spare_y, 0.0).transpose(0, 1, 3, 2)),
-            ],
-            hi=0.0,
-        )
-        w["XRL"] = b.rows((kx, c), [(rl[:kx], 1.0), (Ry, -1.0)], **eq)
-        w["XML"] = b.rows((kx, m), [(ml[:kx], 1.0), (Ry.transpose(0, 2, 1), -1.0)], **eq)
-        # ---- where the airborne drones are at the start of unit n = 1 .. K-1
-        at_start = cdist(p0, mbs) < 1e-9  # [C, M] a drone starting at an MBS drone's place
-        serve_prev0 = [(s0, -1.0), (Y[0].transpose(0, 2, 1), -1.0)]  # [C, M(, K)]
-        stay0 = np.where(at_start & ~landed0[:, None], 1.0, 0.0)  # idle drones stay put
-        w["XLOC0"] = b.rows(
-            (c, m),
-            [(X[0, :, :m], 1.0), *serve_prev0, (np.broadcast_to(ha2[0][:, None], (c, m)), -stay0)],
-            hi=0.0,
-        )
-        w["XLOC0S"] = b.rows((c,), [(X[0, :, m], 1.0), (ha2[0], -1.0)], hi=0.0)
-        if n1 > 1:
-            w["XLOC"] = b.rows(
-                (n1 - 1, c, m),
-                [
-                    (X[1:, :, :m], 1.0),
-                    (Sst[:-1], -1.0),
-                    (Smv[:-1], -1.0),
-                    (Y[1:n1].transpose(0, 1, 3, 2), -1.0),
-                    (H2[:-1, :, :m], -1.0),
-                ],
-                hi=0.0,
-            )
-            w["XLOCS"] = b.rows((n1 - 1, c), [(X[1:, :, m], 1.0), (H2[:-1, :, m], -1.0)], hi=0.0)
-        w["XA"] = b.rows((n1, c), [(av[1:kx], 1.0), (X, -1.0)], hi=0.0)
-        # ---- stage 1 from there (flight times exact)
-        w["XS1"] = b.rows((n1, c, m + 1), [(H1, 1.0), (F, 1.0), (X, -1.0)], hi=0.0)
-        w["XHA1"] = b.rows((n1, c), [(ha1[1:kx], 1.0), (H1, -1.0)], **eq)
-        w["XCA"] = b.rows((n1, c, k), [(ca[1:kx], 1.0), (F.transpose(0, 1, 3, 2), -1.0)], **eq)
-        rate = p.tower_rate_w
-        clk = cl[1:kx]
-        w["XQ"] = b.rows(
-            (n1, c),
-            [
-                (q[1:kx], 1.0),
-                (F, -rate * (uc - t_lk)[None]),
-                (clk, -rate * np.maximum(g["w_tt"], 0.0)),
-            ],
-            hi=0.0,
-        )
-        spend1 = [(F, fly * t_lk[None]), (clk, g["f_tt"]), (ha1[1:kx], idle_w * uc)]
-        w["XE1"] = b.rows((n1, c), [(e[1:kx], 1.0), *((x, -f) for x, f in spend1)], lo=res)
-        w["XB"] = b.rows(
-            (n1, c), [(bb[1:kx], 1.0), (e[1:kx], -1.0), *spend1, (q[1:kx], -1.0)], hi=0.0
-        )
-        # ---- stage 2 from there, pair by pair
-        w["XST"] = b.rows(
-            (n1, c, m), [(Sst, 1.0), (H2[:, :, :m], 1.0), (H1[:, :, :m], -1.0)], hi=0.0
-        )
-        w["XS2"] = b.rows((n1, c), [(H2, 1.0), (Sst, 1.0), (Smv, 1.0), (H1, -1.0)], hi=0.0)
-        w["XHA2"] = b.rows((n1, c), [(ha2[1:kx], 1.0), (H2, -1.0)], **eq)
-        w["XS"] = b.rows((n1, c), [(sa[1:kx], 1.0), (Sst, -1.0), (Smv, -1.0)], **eq)
-        w["XP"] = b.rows(
-            (n1, m),
-            [(pa[1:kx], 1.0), (Sst.transpose(0, 2, 1), -1.0), (Smv.transpose(0, 2, 1), -1.0)],
-            **eq,
-        )
-        w["XPST"] = b.rows((n1, m), [(pst[1:kx], 1.0), (Sst.transpose(0, 2, 1), -1.0)], **eq)
-        w["XR"] = b.rows(
-            (n1, c, m), [(Rp, 1.0), (Sst, -cpl * um), (Smv, -cpl * w_mv[None])], hi=0.0
-        )
-        w["XAFF"] = b.rows(
-            (n1, c, m),
-            [
-                (Rp, 1.0),
-                (Sst, -eta2 * np.maximum(spare, 0.0)),
-                (Smv, -eta2 * np.maximum(spare, 0.0)),
-            ],
-            hi=0.0,
-        )
-        w["XRA"] = b.rows((n1, c), [(ra[1:kx], 1.0), (Rp, -1.0)], **eq)
-        w["XMA"] = b.rows((n1, m), [(ma[1:kx], 1.0), (Rp.transpose(0, 2, 1), -1.0)], **eq)
-        # the battery over stage 2 with each tower serve's own cost
-        yc = np.broadcast_to(cost_l2[None], (c, k, m))
-        w["XE20"] = b.rows(
-            (c,),
-            [
-                (e[1], 1.0),
-                (bb[0], -1.0),
-                (Y[0], yc),
-                (ha2[0], idle_w * um),
-                (ra[0], 1.0 / eta2),
-                (rl[0], 1.0 / eta2),
-                (s0, g["cost_a0"]),
-            ],
-            hi=0.0,
-        )
-        w["XE2"] = b.rows(
-            (n1, c),
-            [
-                (e[2 : kx + 1], 1.0),
-                (bb[1:kx], -1.0),
-                (Y[1:], yc[None]),
-                (ha2[1:kx], idle_w * um),
-                (ra[1:kx], 1.0 / eta2),
-                (rl[1:kx], 1.0 / eta2),
-                (Sst, a_cost),
-                (Smv, a_cost),
-            ],
-            hi=0.0,
-        )
-        if p.keep_return:
-            w["XRET"] = b.rows(
-                (n1, c), [(e[2 : kx + 1], 1.0), (Sst, -back), (Smv, -back), (Y[1:], -back)], lo=res
-            )
-            w["XRET0"] = b.rows((c,), [(e[1], 1.0), (s0, -back), (Y[0], -back)], lo=res)
 
     # ------------------------------------------------------------------ queries
     @property
