@@ -5,12 +5,12 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 OUT ?= out
 
-.PHONY: setup system run test lint format bench clean
+.PHONY: setup system run quick docs test lint format bench clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e ".[dev,cvxpy]"
+	$(BIN)/pip install --quiet -e ".[dev,docs,cvxpy]"
 	touch $(STAMP)
 
 # Debian's chromium for the viewer's browser test and ffmpeg for MP4 animations, installed
@@ -31,9 +31,19 @@ run: $(STAMP)
 	$(BIN)/uavcharge reproduce --out $(OUT)/reproduce
 	$(BIN)/uavcharge run --preset paper --out $(OUT)/paper --view --force
 
+# A first look in well under a minute: the experiments of Sec. IV on 2 seeds, short horizons.
+quick: $(STAMP)
+	$(BIN)/uavcharge reproduce --quick --out $(OUT)/quick
+
+# The documentation site into site/: warnings are errors (a broken link or reference fails).
+# Not --quiet: it hides the warnings from --strict, which then passes.
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
+
 test: setup
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(MAKE) docs
 	$(BIN)/pytest
 
 lint: $(STAMP)
@@ -44,4 +54,4 @@ bench: $(STAMP)
 	$(BIN)/python -m benchmarks.run
 
 clean:
-	rm -rf $(VENV) $(OUT) .pytest_cache .ruff_cache
+	rm -rf $(VENV) $(OUT) site .pytest_cache .ruff_cache
