@@ -33,6 +33,7 @@ from uavcharge.matching.instance import (
 )
 from uavcharge.result import Result
 from uavcharge.scenario import Scenario
+from uavcharge.state import State
 
 __all__ = ["reserve_best", "reserve_run"]
 
@@ -46,12 +47,18 @@ def _weakest(
     return order[margin[order] <= margin[order[0]] + spread_j] if margin.size else order
 
 
+def _state(pb: Problem) -> State:
+    if pb.context.state is None:
+        raise ValueError("the reserve schedule decides inside a simulation (context.state)")
+    return pb.context.state
+
+
 def _stage2(pb: Problem, spread_j: float) -> Decision:
     inst = pb.instance
     if not isinstance(inst, Stage2Instance):
         raise TypeError(f"a stage-2 decision needs a Stage2Instance, not {type(inst).__name__}")
     ok, limit = stage2_pair_limits(inst)  # [n_mbs, n_chg]
-    landed = pb.context.state.charger_landed[pb.cols]  # [n_chg]
+    landed = _state(pb).charger_landed[pb.cols]  # [n_chg]
     answer = np.full(pb.cols.size, -1, dtype=np.int64)
     for r in _weakest(inst.mbs_energy_j, inst.mbs_reserve_j, spread_j):
         cand = np.flatnonzero(ok[r] & (answer < 0))
@@ -66,7 +73,7 @@ def _stage1(pb: Problem, spread_j: float) -> Decision:
     inst = pb.instance
     if not isinstance(inst, Stage1Instance):
         raise TypeError(f"a stage-1 decision needs a Stage1Instance, not {type(inst).__name__}")
-    st = pb.context.state
+    st = _state(pb)
     ok = stage1_eligible(inst)  # [n_towers, n_chg]
     landed = st.charger_landed[pb.cols]  # [n_chg]
     # the MBS drones share one drop level: ranking raw energies is ranking margins
