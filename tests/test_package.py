@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import importlib
 import json
 import subprocess
 import sys
+
+import pytest
 
 import uavcharge
 
@@ -59,3 +62,48 @@ print(found)
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300
     )
     assert out.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_no_module_imports_the_command_line_that_uses_it() -> None:
+    """The sweep, reproduce, viewer and bound commands share `uavcharge.cli_common`; the
+    command line imports them, so no module may import `uavcharge.cli`, not even late inside
+    a function (a circle hidden, not broken). Only `python -m uavcharge` runs it."""
+    import ast
+    from pathlib import Path
+
+    src = Path(uavcharge.__file__).parent
+    found = []
+    for path in sorted(src.rglob("*.py")):
+        if path.name == "__main__.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = (
+                [node.module]
+                if isinstance(node, ast.ImportFrom)
+                else [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else []
+            )
+            found += [
+                f"{path.relative_to(src)}:{node.lineno}" for n in names if n == "uavcharge.cli"
+            ]
+    assert not found, found
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["uavcharge", "uavcharge.bounds", "uavcharge.reproduce", "uavcharge.sweep", "uavcharge.view"],
+)
+def test_a_lazy_package_offers_exactly_its_all(name: str) -> None:
+    """What the package imports on first use (its lazy_loader table) and what it says it
+    exports (``__all__``, which the API reference reads) are one list."""
+    pkg = importlib.import_module(name)
+    assert sorted(dir(pkg)) == sorted(pkg.__all__)
+    for attr in pkg.__all__:
+        assert getattr(pkg, attr) is not None, attr
+
+
+def test_the_command_line_loads_no_heavy_library() -> None:
+    """`uavcharge --help` registers every command without importing what they run."""
+    loaded = _modules_after("import uavcharge.cli")
+    assert not loaded & set(HEAVY), sorted(loaded & set(HEAVY))
