@@ -84,26 +84,42 @@ class PolicySpec:
         return doc.splitlines()[0] if doc else ""
 
 
-def _lookahead(kind: Kind) -> AnyPolicy:
-    """The lookahead policy of ``kind``, imported on its first call: it builds on the bound's
-    relaxation (uavcharge.bounds), a layer above this registry."""
+def _lazy(module: str, kind: Kind, doc: str) -> AnyPolicy:
+    """The policy ``{module}_{kind}`` of ``uavcharge.{module}``, imported on its first call:
+    the policies that read the simulation state (lookahead builds on the bound's relaxation,
+    uavcharge.bounds) sit in a layer above this registry."""
 
     def policy(inst: Any, ctx: PolicyContext) -> MatchResult:  # inst: the stage's instance
-        from uavcharge import lookahead
+        return getattr(importlib.import_module(f"uavcharge.{module}"), f"{module}_{kind}")(
+            inst, ctx
+        )
 
-        return getattr(lookahead, f"lookahead_{kind}")(inst, ctx)
-
-    policy.__name__ = policy.__qualname__ = f"lookahead_{kind}"
-    policy.__doc__ = (
-        f"Rolling horizon: the bound's LP over policy.lookahead_units unit times, unit 0 "
-        f"rounded; {'proposed' if kind == 'stage1' else 'max-lifetime'} where it fails."
-    )
+    policy.__name__ = policy.__qualname__ = f"{module}_{kind}"
+    policy.__doc__ = doc
     return policy
 
 
+def _lookahead(kind: Kind) -> AnyPolicy:
+    return _lazy(
+        "lookahead",
+        kind,
+        f"Rolling horizon: the bound's LP over policy.lookahead_units unit times, unit 0 "
+        f"rounded; {'proposed' if kind == 'stage1' else 'max-lifetime'} where it fails.",
+    )
+
+
+def _reserve(kind: Kind) -> AnyPolicy:
+    what = (
+        "park every airborne drone not beside one of the weakest MBS drones"
+        if kind == "stage1"
+        else "serve only the MBS drones within policy.reserve_spread_j of the weakest"
+    )
+    return _lazy("reserve", kind, f"Charging drones in reserve: {what}.")
+
+
 _BUILTIN: dict[Kind, Mapping[str, AnyPolicy]] = {
-    "stage1": {**STAGE1, "lookahead": _lookahead("stage1")},
-    "stage2": {**STAGE2, "lookahead": _lookahead("stage2")},
+    "stage1": {**STAGE1, "lookahead": _lookahead("stage1"), "reserve": _reserve("stage1")},
+    "stage2": {**STAGE2, "lookahead": _lookahead("stage2"), "reserve": _reserve("stage2")},
     "power": POWER,
 }
 _REGISTRY: dict[Kind, dict[str, PolicySpec]] = {

@@ -388,6 +388,14 @@ class PolicyConfig(_Section):
     lookahead_units: int = _count(
         4, 1, 100, "Unit times the lookahead policy plans ahead (docs/policies.md)."
     )
+    reserve_spread_j: float = _real(
+        50e3,
+        0.0,
+        1e9,
+        "J",
+        "The reserve policy serves the MBS drones within this energy of the weakest "
+        "(docs/policies.md).",
+    )
 
 
 # [layout] values take the ranges of the fields they replace: one definition of each range.

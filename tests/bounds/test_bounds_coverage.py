@@ -158,8 +158,8 @@ def tiny_scenarios(draw: st.DrawFn) -> Scenario:
     seed=st.integers(0, 2**16),
     policies=st.lists(
         st.tuples(
-            st.sampled_from(sorted([*STAGE1, "lookahead"])),
-            st.sampled_from(sorted([*STAGE2, "lookahead"])),
+            st.sampled_from(sorted([*STAGE1, "lookahead", "reserve"])),
+            st.sampled_from(sorted([*STAGE2, "lookahead", "reserve"])),
             st.sampled_from(sorted(POWER)),
         ),
         min_size=2,

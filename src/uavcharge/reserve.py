@@ -1,0 +1,127 @@
+"""The ``reserve`` policies: serve only the weakest MBS drones, park the other charging drones.
+
+The rule follows what the bound's relaxation does on the Fig. 6 grid (docs/bounds.md §10): it
+serves only the weakest MBS drones and parks every other charging drone on the tower (a parked
+drone draws nothing, an idle airborne one hovers at h). ``policy.reserve_spread_j`` is its one
+parameter:
+
+- stage 2: the MBS drones within ``reserve_spread_j`` of the weakest one (energy above the drop
+  level), weakest first, each get the eligible free charging drone already beside it, else the
+  nearest airborne one, parked ones last; energies by the stage rule (``fill_energy``);
+- stage 1: airborne drones not beside one of those MBS drones fly to the nearest tower with a
+  free plate, nearest first; the plates left go to parked drones, the emptiest first.
+
+Both read the simulation's state (where the drones are, which are parked); every answer is
+verified (``matching.guard``), and one that fails, or a decision outside a simulation, falls
+back to the named built-in rule (:data:`FALLBACK`) with status ``"fallback"``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from uavcharge.contract import PolicyContext
+from uavcharge.matching.guard import Solution, guarded
+from uavcharge.matching.instance import (
+    FloatArray,
+    IntArray,
+    MatchResult,
+    Stage1Instance,
+    Stage2Instance,
+)
+from uavcharge.matching.stage1 import proposed_stage1
+from uavcharge.matching.stage2 import max_lifetime_stage2
+from uavcharge.matching.verify import Stage1Arrays, Stage2Arrays
+from uavcharge.state import State
+
+__all__ = ["FALLBACK", "reserve_stage1", "reserve_stage2", "weakest"]
+
+FALLBACK = {"stage1": "proposed", "stage2": "max-lifetime"}
+
+
+def weakest(energy_j: FloatArray, reserve_j: FloatArray, spread_j: float) -> IntArray:
+    """[n] indices of the MBS drones within ``spread_j`` of the weakest, weakest first."""
+    margin = energy_j - reserve_j
+    order = np.argsort(margin, kind="stable")
+    return order[margin[order] <= margin[order[0]] + spread_j] if margin.size else order
+
+
+def _context(ctx: PolicyContext) -> tuple[State, IntArray, float]:
+    """The decision's state, its columns' fleet indices and the spread."""
+    state, cols, sc = ctx.state, ctx.cols, ctx.scenario
+    if state is None or cols is None or sc is None:
+        raise ValueError("the reserve policy decides inside a simulation (context.state)")
+    return state, cols, sc.policy.reserve_spread_j
+
+
+def stage2_answer(inst: Stage2Instance, ctx: PolicyContext, arrays: Stage2Arrays) -> IntArray:
+    """[n_chg] the MBS drone (instance row) each charging drone serves, -1 for none."""
+    state, cols, spread_j = _context(ctx)
+    ok, limit = arrays.limits  # [n_mbs, n_chg]
+    landed = state.charger_landed[cols]  # [n_chg]
+    answer = np.full(cols.size, -1, dtype=np.int64)
+    # one drone per MBS drone, weakest first: a loop over the few served rows, not the fleet
+    for r in weakest(inst.mbs_energy_j, inst.mbs_reserve_j, spread_j):
+        cand = np.flatnonzero(ok[r] & (answer < 0))
+        if cand.size:
+            # lexicographic: airborne first, then the shortest flight, then the most to send
+            best = np.lexsort((-limit[r, cand], inst.travel_time_s[r, cand], landed[cand]))[0]
+            answer[cand[best]] = r
+    return answer
+
+
+def stage1_answer(inst: Stage1Instance, ctx: PolicyContext, arrays: Stage1Arrays) -> IntArray:
+    """[n_chg] the tower (instance row) each charging drone charges at, -1 for none."""
+    state, cols, spread_j = _context(ctx)
+    up = state.mbs_alive  # [n_mbs]
+    # the MBS drones share one drop level: ranking raw energies is ranking margins
+    energy = state.mbs_energy_j[up]
+    weak = state.mbs_pos_m[up][weakest(energy, np.zeros_like(energy), spread_j)]  # [n_weak, 3]
+    landed = state.charger_landed[cols]  # [n_chg]
+    pos = state.charger_pos_m[cols]  # [n_chg, 3]
+    near = np.linalg.norm(pos[:, None, :] - weak[None, :, :], axis=2) < 1e-6  # [n_chg, n_weak]
+    free = ~landed & ~near.any(axis=1)
+    plates = inst.tower_plates.copy()  # [n_towers]
+    answer = np.full(cols.size, -1, dtype=np.int64)
+    order = np.r_[
+        np.flatnonzero(free)[np.argsort(inst.travel_time_s.min(axis=0)[free], kind="stable")],
+        np.flatnonzero(landed)[np.argsort(inst.charger_energy_j[landed], kind="stable")],
+    ]
+    for j in order:  # greedy over the plates, nearest first: each pick changes what is left
+        towers = np.flatnonzero(arrays.eligible[:, j] & (plates > 0))
+        if towers.size:
+            answer[j] = towers[np.argmin(inst.travel_time_s[towers, j])]
+            plates[answer[j]] -= 1
+    return answer
+
+
+def reserve_stage2(inst: Stage2Instance, ctx: PolicyContext) -> MatchResult:
+    """Serve the MBS drones within policy.reserve_spread_j of the weakest; max-lifetime if it
+    fails."""
+
+    def solve(deadline: float, arrays: Stage2Arrays) -> Solution:
+        return Solution(stage2_answer(inst, ctx, arrays), "heuristic")
+
+    def fallback(arrays: Stage2Arrays) -> IntArray:
+        return max_lifetime_stage2(inst, replace(ctx, arrays=arrays)).assignment
+
+    return guarded(
+        inst, "reserve", ctx.time_limit_s, solve, fallback, ctx.arrays, FALLBACK["stage2"]
+    )
+
+
+def reserve_stage1(inst: Stage1Instance, ctx: PolicyContext) -> MatchResult:
+    """Park every airborne drone not beside one of the weakest MBS drones; proposed if it
+    fails."""
+
+    def solve(deadline: float, arrays: Stage1Arrays) -> Solution:
+        return Solution(stage1_answer(inst, ctx, arrays), "heuristic")
+
+    def fallback(arrays: Stage1Arrays) -> IntArray:
+        return proposed_stage1(inst, replace(ctx, arrays=arrays)).assignment
+
+    return guarded(
+        inst, "reserve", ctx.time_limit_s, solve, fallback, ctx.arrays, FALLBACK["stage1"]
+    )
