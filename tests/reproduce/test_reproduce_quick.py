@@ -150,6 +150,13 @@ def test_no_policy_outlasts_the_bound_and_every_lookahead_decision_is_timed(quic
     }
     for r in pairs:
         assert r["diff_units"] == pytest.approx(r["policy_units"] - r["ref_units"])
+    # one |M| in the quick grid: the whole-grid rows pool the same pairs, labelled "all"
+    pooled = {(r["policy"], r["vs"]): r for r in res["lookahead_vs"] if r["n_mbs"] == 0}
+    for r in pairs:
+        assert pooled[(r["policy"], r["vs"])]["diff_units"] == pytest.approx(r["diff_units"])
+    report = (out / "REPORT.md").read_text(encoding="utf-8")
+    table = report.split("<!-- table:lookahead_vs -->")[1].split("\n\n")[0]
+    assert table.count("| all |") == len(pooled) == len(pairs)
     assert (out / "bound_pct.csv").stat().st_size > 0
 
 

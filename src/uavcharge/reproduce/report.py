@@ -68,7 +68,7 @@ REPORT_TABLES: dict[str, list[Column]] = {
         ("intake bound [u]", "intake_bound_units", 2), ("best", "best", None), _SEEDS,
     ],
     "lookahead_vs": [
-        _POLICY, ("vs", "vs", None), ("MBS drones", "n_mbs", 0), ("vs [u]", "ref_units", 2),
+        _POLICY, ("vs", "vs", None), ("MBS drones", "grid_m", None), ("vs [u]", "ref_units", 2),
         ("lookahead [u]", "policy_units", 2), ("difference [u]", "diff_units", 2),
         ("±95% CI", "diff_ci", 2), ("pairs", "n_seeds", 0),
     ],
@@ -135,6 +135,8 @@ def _label(field: str, value: Any) -> str:
         return VARIANT_TITLE.get(value, value)
     if field == "reading":
         return READING_TITLE.get(value, value)
+    if field == "grid_m":  # a paired table's rows: one |M|, or 0 for the whole grid pooled
+        return "all" if value == 0 else str(value)
     return str(value)
 
 
@@ -755,7 +757,7 @@ def _bound_section(res: dict[str, Any]) -> str:
         _bound_verdict(rows),
         _table("bound", rows),
         "\nLookahead minus `max-lifetime` and minus `paper` (stage 1 proposed, DPP, as in "
-        "Fig. 6), coverage-time in unit times paired by seed; |M| = 0 is the whole grid, every "
+        "Fig. 6), coverage-time in unit times paired by seed; *all* is the whole grid, every "
         f"(|M|, seed) one pair. Over the whole grid: {pairs}.\n",
         _table("lookahead_vs", res["lookahead_vs"]),
         "\nWall-clock time per lookahead decision (model build, HiGHS, rounding, "

@@ -248,7 +248,8 @@ def bound_table(df: pd.DataFrame) -> pd.DataFrame:
 
 def lookahead_vs(df: pd.DataFrame) -> pd.DataFrame:
     """Each lookahead variant minus max-lifetime and minus paper, paired by seed, per |M|,
-    and over the whole grid (|M| = 0: every (|M|, seed) pair counted once)."""
+    and over the whole grid (``n_mbs`` 0, "all" in the report: every (|M|, seed) pair counted
+    once)."""
     runs = lookahead_runs(df)
     ours = tuple(p for p in LOOKAHEAD_LABELS.values() if p in set(runs["policy"]))
     if not ours:
@@ -256,7 +257,8 @@ def lookahead_vs(df: pd.DataFrame) -> pd.DataFrame:
     pooled = runs.assign(seed=runs["param"].astype(int) * 100_000 + runs["seed"], param=0)
     refs = ("max-lifetime", "paper")
     rows = [coverage_vs(frame, ours, ref) for ref in refs for frame in (runs, pooled)]
-    return pd.concat(rows, ignore_index=True)
+    out = pd.concat(rows, ignore_index=True)
+    return out.assign(grid_m=out["n_mbs"])  # the report's label: "all" for 0
 
 
 def solve_times(df: pd.DataFrame) -> pd.DataFrame:
