@@ -15,9 +15,10 @@ from benchmarks.run import (
     Goal,
     Section,
     Settings,
-    alternate,
+    child_json,
     fmt_ratio,
     fmt_s,
+    progress,
     reference_sources,
     round_ratio,
 )
@@ -75,15 +76,12 @@ def run(settings: Settings) -> Section:
                 section.notes.append(f"{sources}; not measured")
                 section.goals.append(Goal("make run (issue 14)", "≥ 3×", "—", None))
                 return section
-            walls: dict[str, list[float]] = {name: [] for name in sources}
+            outs = {name: Path(tmp) / name.replace(" ", "-") for name in sources}
+            walls: dict[str, list[float]] = {}
             for name, src in sources.items():
-                out = Path(tmp) / name.replace(" ", "-")
-                args = ["-c", _CHILD, str(out), *quick]
-                walls[name] += alternate({name: src}, args, 1, f"reproduce: {name}", TIMEOUT_S)[
-                    name
-                ]
-        outs = [Path(tmp) / name.replace(" ", "-") for name in sources]
-        diff = differences(*outs)
+                progress(f"reproduce: {name}")
+                walls[name] = [child_json(src, ["-c", _CHILD, str(outs[name]), *quick], TIMEOUT_S)]
+        diff = differences(*outs.values())
     ratio = round_ratio(walls["reference"], walls["this tree"])
     same = "the same numbers" if not diff else "differs: " + ", ".join(diff)
     section.rows = [{"walls_s": walls, "differences": diff}]
