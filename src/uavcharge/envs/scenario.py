@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from uavcharge.policies import check_scenario
-from uavcharge.scenario import PRESETS, Scenario, ScenarioError
+from uavcharge.scenario import MAX_SEED, PRESETS, Scenario, ScenarioError
 
 __all__ = ["env_scenario", "next_seed"]
 
@@ -51,4 +51,4 @@ def env_scenario(
 
 def next_seed(seed: int | None, rng: np.random.Generator) -> int:
     """The simulation seed of a reset: ``seed`` itself, or one drawn from the env's stream."""
-    return int(seed) if seed is not None else int(rng.integers(0, 2**63 - 1))
+    return int(seed) if seed is not None else int(rng.integers(0, MAX_SEED))
