@@ -24,8 +24,11 @@ from types import ModuleType
 from markdown_it import MarkdownIt
 
 ROOT = Path(__file__).resolve().parents[2]
-PAGES = ("README.md", *sorted(f"docs/{p.name}" for p in (ROOT / "docs").glob("*.md")))
-PAGES = (*PAGES, "benchmarks/README.md")
+PAGES = (
+    "README.md",
+    *sorted(f"docs/{p.name}" for p in (ROOT / "docs").glob("*.md")),
+    "benchmarks/README.md",
+)
 PRELUDE = "from docs_blocks import sh  # noqa"  # line 1 of a script: a page's title line
 
 
