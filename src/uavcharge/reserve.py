@@ -23,6 +23,7 @@ from dataclasses import replace
 import numpy as np
 
 from uavcharge.contract import PolicyContext
+from uavcharge.matching.assign import greedy_b_matching
 from uavcharge.matching.guard import Solution, guarded
 from uavcharge.matching.instance import (
     FloatArray,
@@ -83,17 +84,20 @@ def stage1_answer(inst: Stage1Instance, ctx: PolicyContext, arrays: Stage1Arrays
     pos = state.charger_pos_m[cols]  # [n_chg, 3]
     near = np.linalg.norm(pos[:, None, :] - weak[None, :, :], axis=2) < 1e-6  # [n_chg, n_weak]
     free = ~landed & ~near.any(axis=1)
-    plates = inst.tower_plates.copy()  # [n_towers]
-    answer = np.full(cols.size, -1, dtype=np.int64)
     order = np.r_[
         np.flatnonzero(free)[np.argsort(inst.travel_time_s.min(axis=0)[free], kind="stable")],
         np.flatnonzero(landed)[np.argsort(inst.charger_energy_j[landed], kind="stable")],
     ]
-    for j in order:  # greedy over the plates, nearest first: each pick changes what is left
-        towers = np.flatnonzero(arrays.eligible[:, j] & (plates > 0))
-        if towers.size:
-            answer[j] = towers[np.argmin(inst.travel_time_s[towers, j])]
-            plates[answer[j]] -= 1
+    # greedy over the plates in that order, each drone to its nearest tower with a free plate
+    chargers, towers = greedy_b_matching(
+        -inst.travel_time_s.T,
+        arrays.eligible.T,
+        order,
+        np.ones(cols.size, np.int64),
+        inst.tower_plates,
+    )
+    answer = np.full(cols.size, -1, dtype=np.int64)
+    answer[chargers] = towers
     return answer
 
 
