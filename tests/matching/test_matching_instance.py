@@ -143,7 +143,10 @@ def test_empty_fleets_are_legal() -> None:
     )
     for policy in STAGE2:
         assert (solve_stage2(empty, policy).assignment.size, policy) == (0, policy)
-    assert set(STAGE1)  # stage 1 with no chargers is covered by the engine's tests
+    no_chargers = stage1_case(0, 2, 0, 1, ties=False)  # towers but no charging drone
+    assert no_chargers.travel_time_s.shape == (2, 0)
+    for policy in STAGE1:
+        assert (solve_stage1(no_chargers, policy).assignment.size, policy) == (0, policy)
 
 
 def test_paper_with_an_mbs_drone_at_zero_joules_is_finite_and_serves_it() -> None:
