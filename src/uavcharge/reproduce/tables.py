@@ -58,16 +58,14 @@ STABLE_BAND = 0.10  # "stable": within +-10 % of the plateau from then on
 
 
 def ci_half(values: np.ndarray | pd.Series) -> float:
-    """Half-width of the 95 % t-interval of the mean of ``values`` (NaN for n < 2)."""
+    """Half-width of the 95 % t-interval of the mean of the finite ``values`` (NaN for n < 2)."""
     v = np.asarray(values, dtype=float)
-    v = v[np.isfinite(v)]
-    if v.size < 2:
-        return float("nan")
-    return float(stats.t.ppf(0.975, v.size - 1) * v.std(ddof=1) / np.sqrt(v.size))
+    return float(_ci_columns(v[np.isfinite(v)][:, None])[0])
 
 
 def _ci_columns(stack: np.ndarray) -> np.ndarray:
-    """:func:`ci_half` of every column of ``stack`` [n_seeds, n] at once (NaN for n_seeds < 2)."""
+    """The 95 % t-interval half-width of the mean of every column of ``stack`` [n_seeds, n]
+    at once (NaN for n_seeds < 2)."""
     n = stack.shape[0]
     if n < 2:
         return np.full(stack.shape[1], np.nan)
