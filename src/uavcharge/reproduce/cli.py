@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from uavcharge.cli_common import fail
+from uavcharge.cli_common import PluginOpt, fail
 
 __all__ = ["register"]
 
@@ -25,10 +25,7 @@ def register(app: typer.Typer) -> None:
         workers: Annotated[
             int | None, typer.Option(help="Worker processes (default one per CPU).")
         ] = None,
-        plugin: Annotated[
-            list[str] | None,
-            typer.Option("--plugin", help="Module or .py file that registers policies."),
-        ] = None,
+        plugin: PluginOpt = None,
         stage1: Annotated[
             list[str] | None, typer.Option("--stage1", help="Also compare this stage-1 policy.")
         ] = None,
