@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from uavcharge.bounds.coverage import intake_bound_s
 from uavcharge.bounds.flow import Physics
 from uavcharge.engine import Simulation
 from uavcharge.matching import Stage1Instance, stage1_eligible, stage2_pair_limits
@@ -86,16 +87,12 @@ def exhaustive_optimum(
     sc = scenario.with_overrides({"policy.power": "min-pa"})
     phys = Physics.of(sc)
     horizon = sc.n_units * sc.unit_time_s
-    slope = phys.mbs_draw_w - phys.max_intake_w
     best: list[Any] = [-math.inf, ()]
     nodes = 0
 
     def ceiling(sim: Simulation) -> float:
-        """The intake bound from the boundary now (bounds.coverage.intake_bound_s)."""
-        if slope <= 0:
-            return horizon
-        left = float((sim.state.mbs_energy_j - phys.reserve_j).min()) / slope
-        return min(horizon, sim.time_s + left)
+        """The intake bound from the boundary now."""
+        return min(horizon, sim.time_s + intake_bound_s(phys, sim.state))
 
     def offer(value: float, path: tuple[Step, ...]) -> None:
         if value > best[0]:
