@@ -105,3 +105,25 @@ def test_a_failed_interior_point_solve_is_repeated_by_simplex(monkeypatch) -> No
     assert methods == [True, False]
     assert sol.objective == pytest.approx(5.5)
     assert sol.x == pytest.approx([4.0, 0.0, 1.5])
+
+
+def test_a_failed_warm_solve_is_repeated_cold_down_to_simplex(monkeypatch) -> None:
+    """Warm simplex, then cold interior point, then cold simplex: each failure steps down."""
+    import uavcharge.bounds.lp as lp_mod
+
+    monkeypatch.setattr(lp_mod, "IPM_MIN_COLS", 1)
+    b, _ = _small()
+    lp = b.build()
+    lp.solve()  # the first solve is cold; the next one warm
+    real_run = lp._run
+    calls: list[tuple[bool, bool]] = []
+
+    def only_cold_simplex(cold: bool, ipm: bool) -> object:
+        calls.append((cold, ipm))
+        if not cold or ipm:
+            raise LpVerificationError("HiGHS ended with status 'Solve error', not optimal")
+        return real_run(cold, ipm)
+
+    monkeypatch.setattr(lp, "_run", only_cold_simplex)
+    assert lp.solve().objective == pytest.approx(5.5)
+    assert calls == [(False, False), (True, True), (True, False)]

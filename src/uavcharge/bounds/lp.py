@@ -209,19 +209,23 @@ class LinearProgram:
         coefficients moved. The first solve is cold, and so is one of a large model when the
         caller says the optimum moved ``far``: the basis is dropped and the interior-point
         method with crossover runs, much faster from scratch there. A warm solve that fails
-        its check is repeated cold; a cold one raises :class:`LpVerificationError`.
+        its check is repeated cold, a cold interior-point one by the simplex method; a cold
+        simplex solve that fails raises :class:`LpVerificationError`.
         """
         big = self.a.shape[1] >= IPM_MIN_COLS
         cold = self.solves == 0 or (far and big)
+        if not cold:
+            try:
+                return self._run(False, ipm=False)
+            except LpVerificationError:
+                pass  # repeated cold
         try:
-            return self._run(cold, ipm=cold and big)
+            return self._run(True, ipm=big)
         except LpVerificationError:
-            if not cold:
-                return self._run(True, ipm=big)
             if not big:
                 raise
         # HiGHS's interior point can end in 'Solve error' on a badly scaled model that
-        # the simplex method solves: the slower method before giving up.
+        # the simplex method solves: the slower method before giving up, after any cold IPM.
         return self._run(True, ipm=False)
 
     def _run(self, cold: bool, ipm: bool) -> LpSolution:
