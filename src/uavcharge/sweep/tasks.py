@@ -118,9 +118,6 @@ def expand(spec: SweepSpec, plugins: tuple[str, ...] = ()) -> list[Task]:
     for point in parameter_points(spec):
         try:
             scenario = base.with_overrides(point)
-        except ScenarioError as exc:
-            raise SweepError(f"parameters {_show(point)}: {exc}") from None
-        try:
             check_scenario(scenario)
         except ScenarioError as exc:
             raise SweepError(f"parameters {_show(point)}: {exc}") from None
