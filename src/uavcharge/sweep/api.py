@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -49,29 +50,20 @@ def sweep(
     """
     if not isinstance(spec, SweepSpec):
         spec = SweepSpec.from_toml(spec)
-    if out_dir is None:
-        with tempfile.TemporaryDirectory(prefix="uavcharge-sweep-") as tmp:
-            return sweep(
-                spec,
-                tmp,
-                client,
-                workers,
-                scheduler=scheduler,
-                simulate_fn=simulate_fn,
-                progress=progress,
-                chunk=chunk,
-            )
-    report = run_sweep(
-        spec,
-        out_dir,
-        client=client,
-        scheduler=scheduler,
-        workers=workers,
-        simulate_fn=simulate_fn,
-        progress=progress,
-        chunk=chunk,
-    )
-    results = collect(report.out_dir)
+    with contextlib.ExitStack() as stack:
+        if out_dir is None:  # deleted on leaving, after the table is read
+            out_dir = stack.enter_context(tempfile.TemporaryDirectory(prefix="uavcharge-sweep-"))
+        report = run_sweep(
+            spec,
+            out_dir,
+            client=client,
+            scheduler=scheduler,
+            workers=workers,
+            simulate_fn=simulate_fn,
+            progress=progress,
+            chunk=chunk,
+        )
+        results = collect(report.out_dir)
     if report.failed:
         raise FailedRunsError(report.failed, report.out_dir, results)
     return results
