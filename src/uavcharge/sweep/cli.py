@@ -7,7 +7,7 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, NoReturn
 
 import typer
 from rich.console import Console
@@ -238,6 +238,5 @@ def _connect_timeout(seconds: float | None) -> Iterator[None]:
         yield
 
 
-def _fail(message: str) -> None:
-
+def _fail(message: str) -> NoReturn:
     raise fail(message)
