@@ -40,14 +40,12 @@ def chunks_of(tasks: Sequence[Task], size: int | None, threads: int) -> list[lis
         return [list(tasks[i : i + size]) for i in range(0, len(tasks), size)]
     share = max(math.ceil(len(tasks) / max(threads, 1)), 1)
     cap = min(share, MAX_CHUNK)
-    costs: dict[int, float] = {}  # one estimate per scenario: the tasks of a point share it
     chunks: list[list[Task]] = []
     current: list[Task] = []
     work_s = 0.0
     for task in tasks:
-        cost_s = costs.setdefault(id(task.scenario), run_cost_s(task.scenario))
         current.append(task)
-        work_s += cost_s
+        work_s += run_cost_s(task.scenario)
         if len(current) >= cap or work_s >= TARGET_CHUNK_S:
             chunks.append(current)
             current, work_s = [], 0.0
