@@ -73,7 +73,7 @@ def _paper(n_mbs: int, n_chg: int, spread_j: float) -> Scenario:
     )
 
 
-def test_a_zero_spread_serves_the_weakest_alone_and_parks_the_rest() -> None:
+def test_a_zero_spread_serves_the_weakest_first_and_parks_the_rest() -> None:
     sim = Simulation(_paper(4, 6, 0.0), 3)
     first = sim.problem()
     parked = reserve_stage1(first.instance, first.context).assignment
@@ -84,19 +84,31 @@ def test_a_zero_spread_serves_the_weakest_alone_and_parks_the_rest() -> None:
     assert flight[parked >= 0].max() <= flight[parked < 0].min()
     sim.advance(first.decision(parked))
     pb = sim.problem()
-    served = reserve_stage2(pb.instance, pb.context).assignment
-    weakest = int(np.argmin(sim.state.mbs_energy_j))
-    assert set(pb.rows[served[served >= 0]].tolist()) == {weakest}
-    assert (served >= 0).sum() == 1
-    # the one serving is airborne (the 2 not parked), not one of the 4 just parked
-    assert not sim.state.charger_landed[pb.cols[served >= 0]].any()
-    idle = pb.cols[(served < 0) & ~sim.state.charger_landed[pb.cols]]  # the other airborne one
+    inst = pb.instance
+    served = reserve_stage2(inst, pb.context).assignment
+    landed = sim.state.charger_landed[pb.cols]  # [n_chg]
+    ok, limit = pb.context.arrays.limits
+    weakest = int(np.argmin(inst.mbs_energy_j))
+    # the weakest takes the drone that can send it the most (then the nearest, the fullest)
+    (j,) = np.flatnonzero(served == weakest)
+    assert limit[weakest, j] == limit[weakest][ok[weakest]].max()
+    # the airborne drones left idle would hover anyway: each serves the weakest MBS drone it
+    # can reach; the parked ones stay parked
+    others = np.flatnonzero((served >= 0) & (served != weakest))
+    assert not landed[others].any()
+    assert (served[~landed] >= 0).all()
+    left = np.delete(np.arange(inst.mbs_energy_j.size), weakest)
+    for k in others:
+        reachable = left[ok[left, k]]
+        assert inst.mbs_energy_j[served[k]] == inst.mbs_energy_j[reachable].min()
+    beside_other = pb.cols[others]
     sim.advance(pb.decision(served))
-    # next unit: the plates stay full, the idle airborne drone (beside no MBS drone) first
+    # next unit: the plates stay full, first with the airborne drones beside no weakest drone
     nxt = sim.problem()
     again = reserve_stage1(nxt.instance, nxt.context).assignment
     assert (again >= 0).sum() == plates
-    assert idle.size == 1 and (again[nxt.cols == idle[0]] >= 0).all()
+    assert beside_other.size >= 1
+    assert (again[np.isin(nxt.cols, beside_other)] >= 0).all()
 
 
 def test_outside_a_simulation_it_falls_back_to_the_named_rule() -> None:

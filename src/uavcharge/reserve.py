@@ -67,9 +67,29 @@ def stage2_answer(inst: Stage2Instance, ctx: PolicyContext, arrays: Stage2Arrays
     for r in weakest(inst.mbs_energy_j, inst.mbs_reserve_j, spread_j):
         cand = np.flatnonzero(ok[r] & (answer < 0))
         if cand.size:
-            # lexicographic: airborne first, then the shortest flight, then the most to send
-            best = np.lexsort((-limit[r, cand], inst.travel_time_s[r, cand], landed[cand]))[0]
+            # lexicographic: the most to send now (a drone beside r with a full window's energy
+            # beats any that must fly), then the shortest flight, then the fullest battery
+            # (it stays beside r longest, so fewer swaps cost flight time later)
+            best = np.lexsort(
+                (-inst.charger_energy_j[cand], inst.travel_time_s[r, cand], -limit[r, cand])
+            )[0]
             answer[cand[best]] = r
+    # An airborne drone left idle hovers through the phase anyway: serving the weakest MBS
+    # drone it can reach costs the energy it sends and little more, and that energy is what
+    # the MBS drones draw later (parking takes a plate, so not every idle drone parks at once).
+    idle = ~landed & (answer < 0)  # [n_chg]
+    if idle.any():
+        margin = inst.mbs_energy_j - inst.mbs_reserve_j
+        open_rows = np.ones(margin.size, dtype=bool)
+        open_rows[answer[answer >= 0]] = False
+        rows, chargers = greedy_b_matching(
+            -inst.travel_time_s,
+            ok & open_rows[:, None] & idle[None, :],
+            np.argsort(margin, kind="stable"),
+            np.ones(margin.size, np.int64),
+            idle.astype(np.int64),
+        )
+        answer[chargers] = rows
     return answer
 
 

@@ -389,7 +389,7 @@ class PolicyConfig(_Section):
         4, 1, 100, "Unit times the lookahead policy plans ahead (docs/policies.md)."
     )
     reserve_spread_j: float = _real(
-        50e3,
+        30e3,
         0.0,
         1e9,
         "J",
