@@ -15,13 +15,13 @@ from uavcharge.reproduce import ReproduceError, register, reproduce
 from uavcharge.reproduce.experiments import (
     GREEDY_STAGE1,
     GREEDY_STAGE2,
-    lookahead_run,
+    first_drop_run,
     plan,
     required_policies,
     tasks,
 )
 from uavcharge.reproduce.runner import run_tasks
-from uavcharge.reproduce.tables import backlog_growth, ci_half, stable_after
+from uavcharge.reproduce.tables import backlog_growth, bound_table, ci_half, stable_after
 from uavcharge.scenario import Scenario
 
 
@@ -49,18 +49,69 @@ def test_readings_share_the_main_runs_and_add_only_the_new_readings() -> None:
     assert len(new) == (4 * 2 + 6 * 2 + 6 * 4) * 10
 
 
-def test_a_lookahead_run_stops_at_its_first_drop_with_the_full_runs_coverage() -> None:
-    """The bound section runs lookahead only until the first MBS drop: the coverage-time is
-    that of the whole run, and one time is kept per lookahead decision."""
-    sc = Scenario.preset("tiny").with_overrides(
-        {"timing.horizon_s": 1800.0, "policy.stage2": "lookahead"}
-    )
-    rec = lookahead_run(sc, 1)
+@pytest.mark.parametrize(
+    ("stages", "timed"),
+    [
+        ({"policy.stage2": "lookahead"}, 1),
+        ({"policy.stage1": "reserve", "policy.stage2": "reserve"}, 2),
+    ],
+)
+def test_a_first_drop_run_stops_at_its_first_drop_and_times_its_policys_stages(
+    stages: dict[str, str], timed: int
+) -> None:
+    """The bound section runs its policies only until the first MBS drop: the coverage-time
+    is that of the whole run, and one time is kept per decision of a lookahead or reserve
+    stage (not of stage 1 proposed beside stage-2 lookahead), every unit until the drop."""
+    sc = Scenario.preset("tiny").with_overrides({"timing.horizon_s": 1800.0, **stages})
+    rec = first_drop_run(sc, 1)
     full = simulate(sc, 1)
     assert not full.coverage_censored
     assert rec["coverage_units"] * sc.unit_time_s == full.coverage_time_s
-    assert rec["decisions"] == rec["decision_s"].size < sc.n_units  # stage 2 only, cut short
+    played = min(e.unit for e in full.events if e.kind == "mbs") + 1  # the drop's unit too
+    assert played < sc.n_units  # cut short
+    assert rec["decisions"] == rec["decision_s"].size == timed * played
     assert rec["fallbacks"] == 0
+    assert (rec["lookahead_units"] == sc.policy.lookahead_units) == ("lookahead" in stages.values())
+
+
+def _section_frame(reserve_seeds: tuple[int, ...]) -> pd.DataFrame:
+    """Records of a bound section at |M| = 5: bounds on seeds 0-1, Fig. 6 on seeds 0-2."""
+    bound = {0: 20.0, 1: 16.0}
+    rows = [
+        {"experiment": "bound", "policy": "lookahead", "param": 5.0, "seed": s,
+         "bound_units": b, "intake_bound_units": b + 1.0, "bound_censored": False}
+        for s, b in bound.items()
+    ]  # fmt: skip
+    cov = {("paper", 0): 18.0, ("paper", 1): 15.2, ("paper", 2): 30.0}
+    cov |= {("reserve", 0): 19.0, ("reserve", 1): 15.6}
+    rows += [
+        {"experiment": "fig6", "policy": p, "param": 5.0, "seed": s, "coverage_units": c,
+         "coverage_censored": False}
+        for (p, s), c in cov.items() if p == "paper"
+    ]  # fmt: skip
+    rows += [
+        {"experiment": "reserve", "policy": "reserve", "param": 5.0, "seed": s,
+         "coverage_units": cov.get(("reserve", s), 17.0), "coverage_censored": False}
+        for s in reserve_seeds
+    ]  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def test_the_bound_table_divides_each_run_by_its_own_seeds_bound() -> None:
+    """By hand: paper 18/20 = 90 % and 15.2/16 = 95 %, reserve 95 % and 97.5 %; Fig. 6's
+    seed 2 has no bound and is left out; the lowest seed is named."""
+    t = bound_table(_section_frame((0, 1))).set_index("policy")
+    assert t.at["paper", "pct"] == pytest.approx((90.0 + 95.0) / 2)
+    assert t.at["reserve", "pct"] == pytest.approx((95.0 + 97.5) / 2)
+    assert (t.at["paper", "min_pct"], t.at["paper", "min_seed"]) == (pytest.approx(90.0), 0)
+    assert (t.at["reserve", "min_pct"], t.at["reserve", "min_seed"]) == (pytest.approx(95.0), 0)
+    assert (t["n_seeds"] == 2).all() and t["bound_units"].tolist() == [18.0, 18.0]
+    assert t["best"].to_dict() == {"reserve": True, "paper": False}
+
+
+def test_a_section_run_without_its_bound_is_an_error_not_dropped() -> None:
+    with pytest.raises(ValueError, match=r"no bound .*\['reserve', 5\.0, 2\]"):
+        bound_table(_section_frame((0, 1, 2)))
 
 
 def test_plan_needs_the_paper_policies() -> None:

@@ -13,8 +13,9 @@ import pytest
 
 from uavcharge.matching import GREEDY_PICKS, greedy_name
 from uavcharge.reproduce import reproduce
+from uavcharge.reproduce.figures import LABELS
 from uavcharge.reproduce.report import READING_CLAIMS, REPORT_TABLES
-from uavcharge.reproduce.tables import GREEDY_READING, PRIMARY_READING
+from uavcharge.reproduce.tables import GREEDY_READING, PRIMARY_READING, TARGET_PCT
 
 GREEDY_PICK = {name: pick for name, (_, pick) in GREEDY_READING.items()}
 
@@ -126,36 +127,46 @@ def test_figure_csvs_hold_the_table_numbers(quick) -> None:
         assert curve.mean() == pytest.approx(r["mean_pct"], abs=1e-4)
 
 
-def test_no_policy_outlasts_the_bound_and_every_lookahead_decision_is_timed(quick) -> None:
+def test_no_policy_outlasts_the_bound_and_every_section_decision_is_timed(quick) -> None:
     """The bound section: every policy's coverage-time is at most its (|M|, seed)'s bound, each
-    run is divided by its own bound, and every lookahead decision was timed and planned."""
+    run is divided by its own bound, and every lookahead and reserve decision was timed and
+    its own (no fallback)."""
     out, res = quick
     rows = res["bound"]
     assert {r["n_mbs"] for r in rows} == {5}
-    assert {"lookahead", "lookahead-s1", "paper", "max-lifetime"} <= {r["policy"] for r in rows}
+    ours = ("lookahead", "lookahead-s1", "reserve")
+    assert {*ours, "paper", "max-lifetime"} <= {r["policy"] for r in rows}
     assert all(0.0 < r["min_pct"] <= r["pct"] <= 100.0 + 1e-9 for r in rows)
     runs = pd.read_csv(out / "runs.csv")
-    seed0 = runs[(runs["experiment"] == "fig6") & (runs["seed"] == 0)]
+    runs = runs[runs["seed"] == 0]
+    own = runs[runs["experiment"].isin(ours)]  # labelled by experiment: lookahead-s1's is
+    seed0 = pd.concat([runs[runs["experiment"] == "fig6"], own.assign(policy=own["experiment"])])
     cov = {(p, int(m)): c for p, m, c in seed0[["policy", "param", "coverage_units"]].values}
+    assert {(p, 5) for p in ours} <= set(cov)
     for r in rows:  # one seed: the percentage is the seed-0 run's coverage over its bound
         if (r["policy"], r["n_mbs"]) in cov:
             want = 100.0 * cov[(r["policy"], r["n_mbs"])] / r["bound_units"]
-            assert r["n_seeds"] == 1 and want == pytest.approx(r["pct"])
-    for s in res["lookahead_solve"]:
+            assert r["n_seeds"] == 1 and r["min_seed"] == 0 and want == pytest.approx(r["pct"])
+    assert {s["policy"] for s in res["decision_times"]} == set(ours)
+    for s in res["decision_times"]:
         assert s["decisions"] > 0 and s["fallbacks"] == 0
         assert 0.0 < s["median_s"] <= s["p95_s"] <= s["max_s"] <= s["time_limit_s"]
-    pairs = [r for r in res["lookahead_vs"] if r["n_mbs"] > 0]
+    pairs = [r for r in res["section_vs"] if r["n_mbs"] > 0]
     assert {(r["policy"], r["vs"]) for r in pairs} == {
-        (p, v) for p in ("lookahead", "lookahead-s1") for v in ("max-lifetime", "paper")
+        (p, v) for p in ours for v in ("max-lifetime", "paper")
     }
     for r in pairs:
         assert r["diff_units"] == pytest.approx(r["policy_units"] - r["ref_units"])
     # one |M| in the quick grid: the whole-grid rows pool the same pairs, labelled "all"
-    pooled = {(r["policy"], r["vs"]): r for r in res["lookahead_vs"] if r["n_mbs"] == 0}
+    pooled = {(r["policy"], r["vs"]): r for r in res["section_vs"] if r["n_mbs"] == 0}
     for r in pairs:
         assert pooled[(r["policy"], r["vs"])]["diff_units"] == pytest.approx(r["diff_units"])
     report = (out / "REPORT.md").read_text(encoding="utf-8")
-    table = report.split("<!-- table:lookahead_vs -->")[1].split("\n\n")[0]
+    best = max(rows, key=lambda r: r["pct"])
+    verdict = f"{LABELS[best['policy']]} at 1 (|M| = 5). Its mean reaches {best['pct']:.1f}-"
+    assert verdict in report and f"seed is {best['min_pct']:.1f} % (" in report
+    assert ("**Met** on the mean" in report) == (best["pct"] >= TARGET_PCT)
+    table = report.split("<!-- table:section_vs -->")[1].split("\n\n")[0]
     assert table.count("| all |") == len(pooled) == len(pairs)
     assert (out / "bound_pct.csv").stat().st_size > 0
 

@@ -159,6 +159,7 @@ def reproduce(
         "fig6_m": list(FIG6_M_QUICK if quick else FIG6_M),
         "fig6_n_chargers": Scenario.preset("paper-coverage").fleet.n_chargers,
         "fig6_horizon_min": (QUICK_HORIZON_S if quick else FIG6_HORIZON_S) / 60.0,
+        "reserve_spread_j": Scenario.preset("paper-coverage").policy.reserve_spread_j,
         "sensitivity_seeds": min(seeds, SENSITIVITY_SEEDS),
         "reading_seeds": min(seeds, READING_SEEDS),
         "readings_fig6_m": list(READINGS_FIG6_M),

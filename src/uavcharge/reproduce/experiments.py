@@ -39,10 +39,12 @@ __all__ = [
     "READING_SEEDS",
     "SENSITIVITY",
     "SENSITIVITY_SEEDS",
+    "TIMED_POLICIES",
     "V_GRID",
     "V_GRID_QUICK",
     "Experiment",
     "Task",
+    "first_drop_run",
     "plan",
     "required_policies",
     "run_task",
@@ -69,12 +71,14 @@ SENSITIVITY_SEEDS = 10  # at most this many seeds per sensitivity variant
 READING_SEEDS = 10
 READINGS_FIG6_M = FIG6_M_QUICK
 
-# The bound section (issue 13): the coverage-time bound of every |M| of the Fig. 6 grid and
-# the lookahead policy's runs, on fewer seeds than Fig. 6 (a bound takes 15-90 s, a lookahead
-# run in stage 2 up to 25 s at |M| = 50: 9 s a unit time); the quick run keeps |M| = 5.
-BOUND_SEEDS, BOUND_SEEDS_QUICK = 1, 1
-LOOKAHEAD_S1_SEEDS = 2  # lookahead in stage 1 alone is cheap (0.07 s a decision)
+# The bound section (issue 13): the coverage-time bound of every |M| of the Fig. 6 grid on
+# fewer seeds than Fig. 6 (a bound takes 2-30 s: 100 s a seed), and on the same seeds the runs
+# of lookahead (up to 4 s a run) and of reserve (as fast as the built-ins), so that every run
+# of the section has the bound of its own (|M|, seed). The quick run keeps |M| = 5.
+BOUND_SEEDS, BOUND_SEEDS_QUICK = 2, 1
 BOUND_M_QUICK = (5,)
+# The policies whose decisions a first-drop run times and whose fallbacks it counts.
+TIMED_POLICIES = ("lookahead", "reserve")
 BOUND_TOL_S = 1.0  # the bound's bracket: its upper end is the bound, valid at any width
 
 STAGE1_POLICIES = ("proposed", "random", "greedy-worst", "greedy-best")
@@ -164,21 +168,27 @@ def plan(seeds: int, quick: bool) -> list[Experiment]:
     bound_m = BOUND_M_QUICK if quick else FIG6_M
     return [
         # How far from the best possible: the bound of every (|M|, seed) of Fig. 6, and the
-        # lookahead policy run until its first MBS drop (its coverage-time; nothing later is
-        # read). First, as the longest runs, so that they start at once on the workers.
+        # bound section's own policies run until their first MBS drop (their coverage-time;
+        # nothing later is read). First, as the longest runs, so that they start at once on
+        # the workers.
         Experiment(
             "bound", "paper-coverage", cov, "policy.stage2", ("lookahead",), "bound",
             bound_seeds, sweep_key="fleet.n_mbs", sweep_values=bound_m,
         ),
         Experiment(
-            "lookahead", "paper-coverage", cov, "policy.stage2", ("lookahead",), "lookahead",
+            "lookahead", "paper-coverage", cov, "policy.stage2", ("lookahead",), "first-drop",
             bound_seeds, sweep_key="fleet.n_mbs", sweep_values=bound_m,
         ),
         # lookahead in stage 1, max-lifetime in stage 2
         Experiment(
             "lookahead-s1", "paper-coverage", {**cov, "policy.stage2": "max-lifetime"},
-            "policy.stage1", ("lookahead",), "lookahead",
-            BOUND_SEEDS_QUICK if quick else min(seeds, LOOKAHEAD_S1_SEEDS),
+            "policy.stage1", ("lookahead",), "first-drop", bound_seeds,
+            sweep_key="fleet.n_mbs", sweep_values=bound_m,
+        ),
+        # reserve in both stages
+        Experiment(
+            "reserve", "paper-coverage", {**cov, "policy.stage1": "reserve"}, "policy.stage2",
+            ("reserve",), "first-drop", bound_seeds,
             sweep_key="fleet.n_mbs", sweep_values=bound_m,
         ),
         # Fig. 4 / Table II: 25 charging drones, one tower with 4 plates; the stage-2 and power
@@ -391,27 +401,29 @@ def bound_record(scenario: Scenario, seed: int) -> dict[str, Any]:
     }
 
 
-def lookahead_run(scenario: Scenario, seed: int) -> dict[str, Any]:
-    """A run until its first MBS drop, with the wall-clock time of every lookahead decision
-    (``Simulation.solver_time_s`` before and after it) and how many of them fell back to
-    their named built-in rule (status "fallback")."""
+def first_drop_run(scenario: Scenario, seed: int) -> dict[str, Any]:
+    """A run until its first MBS drop, with the wall-clock time of every decision of a stage
+    whose policy is one of :data:`TIMED_POLICIES` (``Simulation.solver_time_s`` before and
+    after it) and how many of those fell back to their named built-in rule (status
+    "fallback"). ``lookahead_units`` is H when a timed stage is lookahead, else NaN."""
     from uavcharge.engine import Simulation
 
     started = time.perf_counter()
     sim = Simulation(scenario, seed)
-    planned = [scenario.policy.stage1 == "lookahead", scenario.policy.stage2 == "lookahead"]
+    stages = (scenario.policy.stage1, scenario.policy.stage2)
+    timed = [name in TIMED_POLICIES for name in stages]
     times: list[float] = []
     while not sim.done and sim.state.mbs_alive.all():  # the first drop sets the coverage-time
         for stage in (0, 1):
             before = sim.solver_time_s
             sim.advance()
-            if planned[stage]:
+            if timed[stage]:
                 times.append(sim.solver_time_s - before)
     result = sim.result()
     statuses = [
         s
         for stage, status in enumerate((result.stage1_status, result.stage2_status))
-        if planned[stage]
+        if timed[stage]
         for s in status
     ]
     return {
@@ -421,14 +433,14 @@ def lookahead_run(scenario: Scenario, seed: int) -> dict[str, Any]:
         "decisions": len(statuses),
         "fallbacks": statuses.count("fallback"),
         "time_limit_s": scenario.policy.solver_time_limit_s,
-        "lookahead_units": scenario.policy.lookahead_units,
+        "lookahead_units": (scenario.policy.lookahead_units if "lookahead" in stages else math.nan),
         "elapsed_s": time.perf_counter() - started,
     }
 
 
 # Tasks that are not one simulate() call.
 SPECIAL: Mapping[str, Callable[[Scenario, int], dict[str, Any]]] = MappingProxyType(
-    {"bound": bound_record, "lookahead": lookahead_run}
+    {"bound": bound_record, "first-drop": first_drop_run}
 )
 
 

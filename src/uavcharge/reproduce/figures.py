@@ -18,7 +18,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
-from uavcharge.reproduce.tables import LEDGER_SINKS, TARGET_PCT, Tables
+from uavcharge.reproduce.tables import LEDGER_SINKS, SECTION_POLICIES, TARGET_PCT, Tables
 
 if TYPE_CHECKING:
     from matplotlib.typing import RcKeyType
@@ -42,6 +42,7 @@ LABELS = {
     "max-lifetime": "Max-lifetime (ours)",
     "lookahead": "Lookahead, stage 2 (ours)",
     "lookahead-s1": "Lookahead s1 + max-lifetime (ours)",
+    "reserve": "Reserve, both stages (ours)",
     "dpp": "DPP (eq. 25)",
     "max-pa": "Max PA",
     "min-pa": "min PA",
@@ -57,6 +58,7 @@ STYLE = {
     "max-lifetime": ("#ff7f0e", "P"),
     "lookahead": ("#000000", "*"),
     "lookahead-s1": ("#e377c2", "h"),
+    "reserve": ("#17becf", "X"),
     "dpp": ("#1f77b4", None),
     "max-pa": ("#d62728", None),
     "min-pa": ("#2ca02c", None),
@@ -305,7 +307,7 @@ def bound_pct(t: Tables, out_dir: Path) -> list[Path]:
         2, 1, figsize=(COLUMN_IN, 4.4), sharex=True, gridspec_kw={"height_ratios": [3, 1.1]}
     )
     for policy, g in d.sort_values("n_mbs").groupby("policy", sort=False):
-        ours = str(policy).startswith("lookahead")
+        ours = policy in SECTION_POLICIES.values()
         _line(ax, g["n_mbs"], g["pct"], policy, lw=1.8 if ours else 0.9, zorder=3 if ours else 2)
     ax.axhline(TARGET_PCT, color="k", lw=0.8, ls="--")
     ax.annotate(

@@ -196,60 +196,66 @@ def coverage_vs(df: pd.DataFrame, ours: tuple[str, ...], ref: str = "paper") -> 
 
 
 # --------------------------------------------------------------------------- the bound
-# The lookahead runs' policy labels, by experiment: stage 2 (stage 1 proposed), stage 1
-# (stage 2 max-lifetime).
-LOOKAHEAD_LABELS = {"lookahead": "lookahead", "lookahead-s1": "lookahead-s1"}
-BOUND_EXPERIMENTS = ("bound", "lookahead", "lookahead-s1")
+# The bound section's own runs and their policy labels, by experiment: lookahead in stage 2
+# (stage 1 proposed), lookahead in stage 1 (stage 2 max-lifetime), reserve in both stages.
+SECTION_POLICIES = {"lookahead": "lookahead", "lookahead-s1": "lookahead-s1", "reserve": "reserve"}
+BOUND_EXPERIMENTS = ("bound", *SECTION_POLICIES)
 TARGET_PCT = 95.0  # issue 13's goal: the best policy within 5 % of the bound at every |M|
 
 
-def _lookahead_records(df: pd.DataFrame) -> pd.DataFrame:
-    """The records of the lookahead runs with their policy label."""
-    la = df[df["experiment"].isin(list(LOOKAHEAD_LABELS))]
-    return la.assign(policy=la["experiment"].map(LOOKAHEAD_LABELS))
+def _section_records(df: pd.DataFrame) -> pd.DataFrame:
+    """The records of the bound section's own runs with their policy label."""
+    own = df[df["experiment"].isin(list(SECTION_POLICIES))]
+    return own.assign(policy=own["experiment"].map(SECTION_POLICIES))
 
 
-def lookahead_runs(df: pd.DataFrame) -> pd.DataFrame:
-    """The lookahead runs, labelled by variant, beside the Fig. 6 runs of the same seeds."""
-    la = _lookahead_records(df)
-    seeds = set(la["seed"])
-    f6 = df[(df["experiment"] == "fig6") & df["seed"].isin(seeds)]
+def section_runs(df: pd.DataFrame) -> pd.DataFrame:
+    """The bound section's own runs, labelled, beside the Fig. 6 runs of the same seeds."""
+    own = _section_records(df)
+    f6 = df[(df["experiment"] == "fig6") & df["seed"].isin(set(own["seed"]))]
     keep = ["policy", "param", "seed", "coverage_units", "coverage_censored"]
-    return pd.concat([f6[keep], la[keep]], ignore_index=True)
+    return pd.concat([f6[keep], own[keep]], ignore_index=True)
 
 
 def bound_table(df: pd.DataFrame) -> pd.DataFrame:
-    """Coverage-time as % of the bound of its (|M|, seed), per (policy, |M|): mean, CI, min.
+    """Coverage-time as % of the bound of its (|M|, seed), per (policy, |M|): mean, CI, and
+    the lowest seed's (``min_pct``, ``min_seed``).
 
-    Every Fig. 6 policy on the bound's seeds, and the lookahead runs; ``best`` marks the
-    policy with the highest mean at each |M|.
+    Every Fig. 6 policy on the bound's seeds, and the section's own runs; ``best`` marks the
+    policy (or the tied policies) with the highest mean at each |M|. Raises ``ValueError`` if
+    one of the section's own runs has no bound of its (|M|, seed): the plan gives it one.
     """
     b = df[df["experiment"] == "bound"]
     if b.empty:
         return pd.DataFrame()
     bounds = b.drop_duplicates(["param", "seed"]).set_index(["param", "seed"])
-    runs = lookahead_runs(df).join(
-        bounds[["bound_units", "intake_bound_units", "bound_censored"]],
-        on=["param", "seed"],
-        how="inner",
+    runs = section_runs(df).join(
+        bounds[["bound_units", "intake_bound_units", "bound_censored"]], on=["param", "seed"]
     )
+    lost = runs["bound_units"].isna() & runs["policy"].isin(list(SECTION_POLICIES.values()))
+    if lost.any():
+        where = runs[lost][["policy", "param", "seed"]].drop_duplicates().to_numpy().tolist()
+        raise ValueError(f"no bound for the bound section's runs (policy, |M|, seed): {where}")
+    runs = runs.dropna(subset=["bound_units"])  # Fig. 6's seeds beyond the bound's
     runs = runs.assign(
         n_mbs=runs["param"].astype(int),
         pct=100.0 * runs["coverage_units"] / runs["bound_units"],
     )
     out = _over_seeds(runs, ["policy", "n_mbs"], ["pct", "bound_units", "intake_bound_units"])
-    out["min_pct"] = runs.groupby(["policy", "n_mbs"], sort=False)["pct"].min().to_numpy()
+    lowest = runs.loc[runs.groupby(["policy", "n_mbs"], sort=False)["pct"].idxmin()]
+    out["min_pct"] = lowest["pct"].to_numpy()
+    out["min_seed"] = lowest["seed"].to_numpy()
     out = out.drop(columns=["bound_units_ci", "intake_bound_units_ci"])
     out["best"] = out["pct"] == out.groupby("n_mbs")["pct"].transform("max")
     return out.sort_values(["n_mbs", "pct"], ascending=[True, False]).reset_index(drop=True)
 
 
-def lookahead_vs(df: pd.DataFrame) -> pd.DataFrame:
-    """Each lookahead variant minus max-lifetime and minus paper, paired by seed, per |M|,
-    and over the whole grid (``n_mbs`` 0, "all" in the report: every (|M|, seed) pair counted
-    once)."""
-    runs = lookahead_runs(df)
-    ours = tuple(p for p in LOOKAHEAD_LABELS.values() if p in set(runs["policy"]))
+def section_vs(df: pd.DataFrame) -> pd.DataFrame:
+    """Each of the section's own policies minus max-lifetime and minus paper, paired by seed,
+    per |M|, and over the whole grid (``n_mbs`` 0, "all" in the report: every (|M|, seed)
+    pair counted once)."""
+    runs = section_runs(df)
+    ours = tuple(p for p in SECTION_POLICIES.values() if p in set(runs["policy"]))
     if not ours:
         return pd.DataFrame()
     pooled = runs.assign(seed=runs["param"].astype(int) * 100_000 + runs["seed"], param=0)
@@ -259,11 +265,12 @@ def lookahead_vs(df: pd.DataFrame) -> pd.DataFrame:
     return out.assign(grid_m=out["n_mbs"])  # the report's label: "all" for 0
 
 
-def solve_times(df: pd.DataFrame) -> pd.DataFrame:
-    """Wall-clock time per lookahead decision, per variant: median, p95, max; fallbacks."""
-    la = _lookahead_records(df)
+def decision_times(df: pd.DataFrame) -> pd.DataFrame:
+    """Wall-clock time per decision of the section's own policies (the stages they decide),
+    per policy: median, p95, max; fallbacks."""
+    own = _section_records(df)
     rows = []
-    for policy, g in la.groupby("policy", sort=False):
+    for policy, g in own.groupby("policy", sort=False):
         t = np.concatenate([np.asarray(v, dtype=float) for v in g["decision_s"]])
         big = g[g["param"] == g["param"].max()]
         t_big = np.concatenate([np.asarray(v, dtype=float) for v in big["decision_s"]])
@@ -278,7 +285,7 @@ def solve_times(df: pd.DataFrame) -> pd.DataFrame:
                 "max_largest_s": float(t_big.max(initial=0.0)),
                 "largest_n_mbs": int(g["param"].max()),
                 "time_limit_s": float(g["time_limit_s"].max()),
-                "lookahead_units": int(g["lookahead_units"].iloc[0]),
+                "lookahead_units": float(g["lookahead_units"].iloc[0]),  # NaN: not lookahead
                 "n_runs": len(g),
                 "run_s": float(g["elapsed_s"].sum()),
             }
@@ -646,8 +653,8 @@ class Tables:
     fig6: pd.DataFrame
     coverage_vs_paper: pd.DataFrame
     bound: pd.DataFrame  # coverage-time as % of the bound, per policy and |M|
-    lookahead_vs: pd.DataFrame  # lookahead minus max-lifetime / paper, paired by seed
-    lookahead_solve: pd.DataFrame  # time per lookahead decision, fallbacks
+    section_vs: pd.DataFrame  # lookahead, reserve minus max-lifetime / paper, paired by seed
+    decision_times: pd.DataFrame  # time per decision of lookahead and reserve, fallbacks
     fig7: pd.DataFrame
     queue: pd.DataFrame
     vtradeoff: pd.DataFrame
@@ -745,8 +752,8 @@ def build_tables(df: pd.DataFrame) -> Tables:
         fig6=coverage_table(cov),
         coverage_vs_paper=coverage_vs(cov, ("max-energy", "max-lifetime")),
         bound=bound_table(df),
-        lookahead_vs=lookahead_vs(df),
-        lookahead_solve=solve_times(df),
+        section_vs=section_vs(df),
+        decision_times=decision_times(df),
         fig7=queue_curves(qrec[qrec["experiment"] == "fig7"]),
         queue=q[q["experiment"] == "fig7"].reset_index(drop=True),
         vtradeoff=v_tradeoff(df[exp == "vtradeoff"]),
