@@ -87,11 +87,9 @@ def test_a_zero_spread_serves_the_weakest_first_and_parks_the_rest() -> None:
     inst = pb.instance
     served = reserve_stage2(inst, pb.context).assignment
     landed = sim.state.charger_landed[pb.cols]  # [n_chg]
-    ok, limit = pb.context.arrays.limits
+    ok = pb.context.arrays.limits[0]
     weakest = int(np.argmin(inst.mbs_energy_j))
-    # the weakest takes the drone that can send it the most (then the nearest, the fullest)
-    (j,) = np.flatnonzero(served == weakest)
-    assert limit[weakest, j] == limit[weakest][ok[weakest]].max()
+    assert (served == weakest).sum() == 1  # which drone: test_a_swap_...
     # the airborne drones left idle would hover anyway: each serves the weakest MBS drone it
     # can reach; the parked ones stay parked
     others = np.flatnonzero((served >= 0) & (served != weakest))
@@ -109,6 +107,49 @@ def test_a_zero_spread_serves_the_weakest_first_and_parks_the_rest() -> None:
     assert (again >= 0).sum() == plates
     assert beside_other.size >= 1
     assert (again[np.isin(nxt.cols, beside_other)] >= 0).all()
+
+
+def _swap(soc_beside: float, soc_near: float) -> str:
+    """The drone reserve's stage 2 sends to one MBS drone (600, 375) after an empty stage 1:
+    "beside" hovers at it, "tower" is parked full on the tower (0, 375), "near" hovers 100 m
+    away."""
+    sc = Scenario.preset("paper-coverage").with_overrides(
+        {
+            **BOTH,
+            "layout.towers": [[0.0, 375.0]],
+            "layout.mbs": [[600.0, 375.0]],
+            "layout.mbs_soc": [0.5],
+            "layout.chargers": [[600.0, 375.0], [0.0, 375.0, 0.0], [700.0, 375.0]],
+            "layout.charger_soc": [soc_beside, 1.0, soc_near],
+        }
+    )
+    sim = Simulation(sc, 0)
+    sim.advance(np.full(3, -1))  # no drone to the tower: the airborne ones hover 60 s
+    pb = sim.problem()
+    answer = reserve_stage2(pb.instance, pb.context).assignment
+    (j,) = pb.cols[answer == 0]
+    return ("beside", "tower", "near")[j]
+
+
+@pytest.mark.parametrize(
+    ("soc_beside", "soc_near", "chosen"),
+    [
+        # Full window = 160 W x 60 s / 0.81^2 = 14.6 kJ sent; a unit beside costs 168.5 W x 120 s
+        # + 14.6 kJ = 34.9 kJ. The drone beside can send a full window: nothing is lost.
+        (0.9, 1.0, "beside"),
+        # Beside: 16 kJ - 10.1 kJ hover leaves less than a window's hover: it sends (almost)
+        # nothing. Near: 5 s of flight, 55 s window (1.2 kJ of the window lost) but 38.5 -
+        # 10.1 kJ lasts this unit only: 1.2 kJ lost per unit. Tower: 608 m = 30.4 s of flight,
+        # 7.4 kJ lost, but 321 kJ stays about 9 units: 0.8 kJ per unit. The tower's drone.
+        (0.05, 0.12, "tower"),
+        # Near with 193 - 10 kJ stays about 5 units: 1.2 / 5 = 0.23 kJ per unit. The near one.
+        (0.05, 0.6, "near"),
+    ],
+)
+def test_a_swap_loses_the_least_window_per_unit_of_the_stay(
+    soc_beside: float, soc_near: float, chosen: str
+) -> None:
+    assert _swap(soc_beside, soc_near) == chosen
 
 
 def test_outside_a_simulation_it_falls_back_to_the_named_rule() -> None:

@@ -6,8 +6,10 @@ drone draws nothing, an idle airborne one hovers at h). ``policy.reserve_spread_
 parameter:
 
 - stage 2: the MBS drones within ``reserve_spread_j`` of the weakest one (energy above the drop
-  level), weakest first, each get the eligible free charging drone already beside it, else the
-  nearest airborne one, parked ones last; energies by the stage rule (``fill_energy``);
+  level), weakest first, each get the eligible free charging drone that loses the least of the
+  transfer window to flight per unit time it can then stay at the receive cap (drones beside
+  another of those MBS drones last); the airborne drones still idle serve the weakest MBS drone
+  each can reach; energies by the stage rule (``fill_energy``);
 - stage 1: airborne drones not beside one of those MBS drones fly to the nearest tower with a
   free plate, nearest first; the plates left go to parked drones, the emptiest first.
 
@@ -35,6 +37,7 @@ from uavcharge.matching.instance import (
 from uavcharge.matching.stage1 import proposed_stage1
 from uavcharge.matching.stage2 import max_lifetime_stage2
 from uavcharge.matching.verify import Stage1Arrays, Stage2Arrays
+from uavcharge.scenario import Scenario
 from uavcharge.state import State
 
 __all__ = ["FALLBACK", "reserve_stage1", "reserve_stage2", "weakest"]
@@ -49,30 +52,50 @@ def weakest(energy_j: FloatArray, reserve_j: FloatArray, spread_j: float) -> Int
     return order[margin[order] <= margin[order[0]] + spread_j] if margin.size else order
 
 
-def _context(ctx: PolicyContext) -> tuple[State, IntArray, float]:
-    """The decision's state, its columns' fleet indices and the spread."""
+def _context(ctx: PolicyContext) -> tuple[State, IntArray, Scenario]:
+    """The decision's state, its columns' fleet indices and the scenario."""
     state, cols, sc = ctx.state, ctx.cols, ctx.scenario
     if state is None or cols is None or sc is None:
         raise ValueError("the reserve policy decides inside a simulation (context.state)")
-    return state, cols, sc.policy.reserve_spread_j
+    return state, cols, sc
 
 
 def stage2_answer(inst: Stage2Instance, ctx: PolicyContext, arrays: Stage2Arrays) -> IntArray:
     """[n_chg] the MBS drone (instance row) each charging drone serves, -1 for none."""
-    state, cols, spread_j = _context(ctx)
+    state, cols, sc = _context(ctx)
+    spread_j, uc_s = sc.policy.reserve_spread_j, sc.timing.charge_phase_s
     ok, limit = arrays.limits  # [n_mbs, n_chg]
     landed = state.charger_landed[cols]  # [n_chg]
     answer = np.full(cols.size, -1, dtype=np.int64)
+    weak = weakest(inst.mbs_energy_j, inst.mbs_reserve_j, spread_j)
+    # What a full window sends (the receive cap over u^m) and what a unit beside an MBS drone
+    # costs a charging drone (hover over u^c and u^m, and that send), [n_mbs, n_chg].
+    eta = inst.mbs_eta[:, None] * inst.charger_eta[None, :]
+    per_plate_w = inst.mbs_max_rx_power_w / np.maximum(inst.mbs_plates, 1)
+    full = per_plate_w[:, None] * inst.phase_s / eta
+    unit_cost = inst.charger_hold_power_w[None, :] * (inst.phase_s + uc_s) + full
+    # units at the cap it can stay after this one: the swaps it saves later
+    after = (
+        inst.charger_energy_j[None, :]
+        - inst.charger_reserve_j[None, :]
+        - inst.travel_energy_j
+        - inst.charger_hold_power_w[None, :] * (inst.phase_s - inst.travel_time_s + uc_s)
+        - limit
+    )
+    stint = 1.0 + np.maximum(after, 0.0) / unit_cost
+    # a drone beside another of the weakest stays for it
+    beside = inst.travel_time_s[weak] < 1e-9  # [n_weak, n_chg]
+    n_beside = beside.sum(axis=0)  # [n_chg]
     # one drone per MBS drone, weakest first: a loop over the few served rows, not the fleet
-    for r in weakest(inst.mbs_energy_j, inst.mbs_reserve_j, spread_j):
+    for k, r in enumerate(weak):
         cand = np.flatnonzero(ok[r] & (answer < 0))
         if cand.size:
-            # lexicographic: the most to send now (a drone beside r with a full window's energy
-            # beats any that must fly), then the shortest flight, then the fullest battery
-            # (it stays beside r longest, so fewer swaps cost flight time later)
-            best = np.lexsort(
-                (-inst.charger_energy_j[cand], inst.travel_time_s[r, cand], -limit[r, cand])
-            )[0]
+            # the least transfer lost to flight (the window's unused part) per unit of the
+            # stay: a drone beside r with a full window loses nothing; a full one from the
+            # tower loses its flight once over a long stay, a nearly empty one soon again
+            loss = np.maximum(full[r, cand] - limit[r, cand], 0.0) / stint[r, cand]
+            taken = (n_beside - beside[k])[cand] > 0
+            best = np.lexsort((-stint[r, cand], loss, taken))[0]
             answer[cand[best]] = r
     # An airborne drone left idle hovers through the phase anyway: serving the weakest MBS
     # drone it can reach costs the energy it sends and little more, and that energy is what
@@ -95,7 +118,8 @@ def stage2_answer(inst: Stage2Instance, ctx: PolicyContext, arrays: Stage2Arrays
 
 def stage1_answer(inst: Stage1Instance, ctx: PolicyContext, arrays: Stage1Arrays) -> IntArray:
     """[n_chg] the tower (instance row) each charging drone charges at, -1 for none."""
-    state, cols, spread_j = _context(ctx)
+    state, cols, sc = _context(ctx)
+    spread_j = sc.policy.reserve_spread_j
     up = state.mbs_alive  # [n_mbs]
     # the MBS drones share one drop level: ranking raw energies is ranking margins
     energy = state.mbs_energy_j[up]
