@@ -310,9 +310,9 @@ def bound_pct(t: Tables, out_dir: Path) -> list[Path]:
         ours = policy in SECTION_POLICIES.values()
         _line(ax, g["n_mbs"], g["pct"], policy, lw=1.8 if ours else 0.9, zorder=3 if ours else 2)
     ax.axhline(TARGET_PCT, color="k", lw=0.8, ls="--")
-    ax.annotate(
+    ax.annotate(  # outside the axes: the best policy's line runs just above the target
         f"{TARGET_PCT:g} %", (1.0, TARGET_PCT), xycoords=("axes fraction", "data"),
-        xytext=(-2, 2), textcoords="offset points", ha="right", va="bottom", fontsize=6,
+        xytext=(2, 0), textcoords="offset points", ha="left", va="center", fontsize=6,
     )  # fmt: skip
     ax.set_xscale("log")
     ax.set_ylim(max(0.0, float(d["pct"].min()) - 3.0), 101.0)

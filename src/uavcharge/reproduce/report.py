@@ -74,8 +74,8 @@ REPORT_TABLES: dict[str, list[Column]] = {
     ],
     "decision_times": [
         _POLICY, ("H [u]", "lookahead_units", 0), ("decisions", "decisions", 0),
-        ("fallbacks", "fallbacks", 0), ("median [s]", "median_s", 3), ("p95 [s]", "p95_s", 3),
-        ("max [s]", "max_s", 3), ("max at largest |M| [s]", "max_largest_s", 3),
+        ("fallbacks", "fallbacks", 0), ("median [s]", "median_s", 4), ("p95 [s]", "p95_s", 4),
+        ("max [s]", "max_s", 4), ("max at largest |M| [s]", "max_largest_s", 4),
         ("limit [s]", "time_limit_s", 1),
     ],
     "queue": [
