@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from uavcharge import Scenario
-from uavcharge.bounds import coverage_bound, exhaustive_optimum
+from uavcharge.bounds import coverage_bound, exhaustive_optimum, study
 from uavcharge.bounds.reserve import reserve_best, reserve_run, reserve_scenario
 from uavcharge.bounds.study import tiny_cases
 from uavcharge.engine import simulate
@@ -35,3 +37,21 @@ def test_a_run_is_the_engine_s_and_ends_at_the_first_drop() -> None:
     assert r.coverage_time_s == min(drops) <= coverage_bound(sc, 0, tol_s=1.0).bound_s
     # the same decisions as the policies' run to the horizon: the same first drop
     assert simulate(reserve_scenario(sc, 30e3), 0).coverage_time_s == r.coverage_time_s
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--m", "3,x"], "--m takes integers"),
+        (["--spreads", "1e3,-5"], "--spreads >= 0 J"),
+        (["--m", "0"], "--m values must be >= 1"),
+    ],
+)
+def test_the_study_refuses_bad_lists_in_one_line(
+    args: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        study.main(["reserve", "--out", str(tmp_path), *args])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert message in err[-1] and not (tmp_path / "reserve.csv").exists()

@@ -212,16 +212,31 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--seeds", type=int, default=None)
     parser.add_argument("--m", type=str, default=None, help="comma-separated |M| values")
+    parser.add_argument(
+        "--spreads",
+        type=str,
+        default=None,
+        help="reserve: comma-separated spreads in J (default: RESERVE_SPREADS_J, best of them)",
+    )
     args = parser.parse_args(argv)
+    try:
+        m_values = [int(x) for x in args.m.split(",")] if args.m else list(FIG6_M)
+        spreads = [float(x) for x in args.spreads.split(",")] if args.spreads else None
+    except ValueError as exc:
+        parser.error(f"--m takes integers, --spreads numbers, comma-separated ({exc})")
+    if min(m_values) < 1 or (spreads is not None and min(spreads) < 0):
+        parser.error("--m values must be >= 1 and --spreads >= 0 J")
     args.out.mkdir(parents=True, exist_ok=True)
     if args.study == "tightness":
         frame = tightness(range(args.seeds or 3), out_csv=args.out / "tightness.csv")
-    else:
-        m_values = [int(x) for x in args.m.split(",")] if args.m else FIG6_M
+    elif args.study == "fig6":
         seeds = range(args.seeds or 20)
-        study = fig6 if args.study == "fig6" else reserve
-        out = args.out / ("fig6_bound.csv" if args.study == "fig6" else "reserve.csv")
-        frame = study(m_values, seeds, FIG6_HORIZON_S, out)
+        frame = fig6(m_values, seeds, FIG6_HORIZON_S, args.out / "fig6_bound.csv")
+    else:
+        seeds = range(args.seeds or 20)
+        frame = reserve(
+            m_values, seeds, FIG6_HORIZON_S, args.out / "reserve.csv", spreads or RESERVE_SPREADS_J
+        )
     print(frame.to_string(index=False))
 
 
