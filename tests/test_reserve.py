@@ -1,6 +1,7 @@
 """The reserve policies: every answer is one the engine accepts, a zero spread serves the
-weakest MBS drone alone and parks the other charging drones, and the spread is checked like
-any scenario field. (Runs against the exact optimum and the bound: tests/bounds.)"""
+weakest MBS drone first and parks the other charging drones, a swap takes the drone that loses
+the least of the window per unit of its stay, and the spread is checked like any scenario
+field. (Runs against the exact optimum and the bound: tests/bounds.)"""
 
 from __future__ import annotations
 
@@ -90,10 +91,11 @@ def test_a_zero_spread_serves_the_weakest_first_and_parks_the_rest() -> None:
     ok = pb.context.arrays.limits[0]
     weakest = int(np.argmin(inst.mbs_energy_j))
     assert (served == weakest).sum() == 1  # which drone: test_a_swap_...
-    # the airborne drones left idle would hover anyway: each serves the weakest MBS drone it
-    # can reach; the parked ones stay parked
+    # the airborne drones left idle would hover anyway: each MBS drone left unserved, weakest
+    # first, takes the nearest of them (here one is left: it serves the weakest it can reach);
+    # the parked ones stay parked
     others = np.flatnonzero((served >= 0) & (served != weakest))
-    assert not landed[others].any()
+    assert others.size == 1 and not landed[others].any()
     assert (served[~landed] >= 0).all()
     left = np.delete(np.arange(inst.mbs_energy_j.size), weakest)
     for k in others:
@@ -172,3 +174,26 @@ def test_reserve_spread_out_of_range_is_a_one_line_error(value: float) -> None:
         Scenario.preset("paper").with_overrides({"policy.reserve_spread_j": value})
     text = str(err.value)
     assert "policy.reserve_spread_j" in text and "\n" not in text
+
+
+def test_each_unserved_mbs_drone_takes_the_nearest_idle_airborne_drone() -> None:
+    """Zero spread, two MBS drones: the weakest (600, 375) is served by the drone beside it;
+    the other (900, 375) takes the nearer of the two idle airborne drones (50 m against
+    100 m away), and the farther one, with no MBS drone left unserved, stays idle."""
+    sc = Scenario.preset("paper-coverage").with_overrides(
+        {
+            **BOTH,
+            "policy.reserve_spread_j": 0.0,
+            "layout.towers": [[0.0, 375.0]],
+            "layout.mbs": [[600.0, 375.0], [900.0, 375.0]],
+            "layout.mbs_soc": [0.5, 0.6],
+            "layout.chargers": [[600.0, 375.0], [1000.0, 375.0], [950.0, 375.0]],
+            "layout.charger_soc": [0.9, 0.9, 0.9],
+        }
+    )
+    sim = Simulation(sc, 0)
+    sim.advance(np.full(3, -1))  # no drone to the tower: all three hover 60 s
+    pb = sim.problem()
+    answer = reserve_stage2(pb.instance, pb.context).assignment
+    assert pb.rows.tolist() == [0, 1] and pb.cols.tolist() == [0, 1, 2]
+    assert answer.tolist() == [0, -1, 1]  # beside -> weakest, far: idle, near -> the other

@@ -8,8 +8,10 @@ parameter:
 - stage 2: the MBS drones within ``reserve_spread_j`` of the weakest one (energy above the drop
   level), weakest first, each get the eligible free charging drone that loses the least of the
   transfer window to flight per unit time it can then stay at the receive cap (drones beside
-  another of those MBS drones last); the airborne drones still idle serve the weakest MBS drone
-  each can reach; energies by the stage rule (``fill_energy``);
+  another of those MBS drones last); then each MBS drone still unserved, weakest first, takes
+  the nearest airborne drone still idle that can serve it (one drone per MBS drone: idle drones
+  beyond those rows keep hovering, and with ``fleet.mbs_plates`` > 1 each MBS drone uses one
+  plate); energies by the stage rule (``fill_energy``);
 - stage 1: airborne drones not beside one of those MBS drones fly to the nearest tower with a
   free plate, nearest first; the plates left go to parked drones, the emptiest first.
 
@@ -97,9 +99,10 @@ def stage2_answer(inst: Stage2Instance, ctx: PolicyContext, arrays: Stage2Arrays
             taken = (n_beside - beside[k])[cand] > 0
             best = np.lexsort((-stint[r, cand], loss, taken))[0]
             answer[cand[best]] = r
-    # An airborne drone left idle hovers through the phase anyway: serving the weakest MBS
-    # drone it can reach costs the energy it sends and little more, and that energy is what
-    # the MBS drones draw later (parking takes a plate, so not every idle drone parks at once).
+    # An airborne drone left idle hovers through the phase anyway (with charger_idle = "land"
+    # stage 1 has landed it: none is left): serving costs the energy it sends and little more,
+    # and that energy is what the MBS drones draw later (parking takes a plate, so not every
+    # idle drone parks at once). Each unserved MBS drone, weakest first, takes the nearest.
     idle = ~landed & (answer < 0)  # [n_chg]
     if idle.any():
         margin = inst.mbs_energy_j - inst.mbs_reserve_j
