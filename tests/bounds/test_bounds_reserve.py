@@ -43,8 +43,11 @@ def test_a_run_is_the_engine_s_and_ends_at_the_first_drop() -> None:
     ("args", "message"),
     [
         (["--m", "3,x"], "--m takes integers"),
-        (["--spreads", "1e3,-5"], "--spreads >= 0 J"),
-        (["--m", "0"], "--m values must be >= 1"),
+        (["--spreads", "1e3,-5"], "--spreads: policy.reserve_spread_j=-5.0"),
+        (["--spreads", "nan"], "--spreads: policy.reserve_spread_j=nan"),
+        (["--spreads", "2e9"], "(allowed: [0, 1e+09])"),
+        (["--m", "0"], "--m values and --seeds must be >= 1"),
+        (["--seeds", "0"], "--m values and --seeds must be >= 1"),
     ],
 )
 def test_the_study_refuses_bad_lists_in_one_line(

@@ -1,11 +1,13 @@
-"""How tight is the bound, and how far below it are the policies? Two studies, as tables.
+"""How tight is the bound, and how far below it are the policies? Three studies, as tables.
 
 - :func:`tightness`: tiny scenarios where the exact optimum over the engine's decisions is
   computable (bounds.optimum); the bound's gap to it, and the best built-in policy's.
 - :func:`fig6`: the Fig. 6 grid (preset paper-coverage, |M| swept); the best built-in policy's
   coverage-time as a percentage of the bound, per seed.
+- :func:`reserve`: the same grid; the reserve policies (best over their spreads) against the
+  bound, per seed.
 
-``python -m uavcharge.bounds.study {tightness,fig6} --out DIR`` writes each as CSV.
+``python -m uavcharge.bounds.study {tightness,fig6,reserve} --out DIR`` writes each as CSV.
 """
 
 from __future__ import annotations
@@ -21,9 +23,9 @@ import pandas as pd
 
 from uavcharge.bounds.coverage import coverage_bound
 from uavcharge.bounds.optimum import exhaustive_optimum
-from uavcharge.bounds.reserve import reserve_best
+from uavcharge.bounds.reserve import reserve_best, reserve_scenario
 from uavcharge.engine import Simulation, simulate
-from uavcharge.scenario import Scenario
+from uavcharge.scenario import Scenario, ScenarioError
 
 __all__ = [
     "POLICY_GRID",
@@ -224,8 +226,13 @@ def main(argv: list[str] | None = None) -> None:
         spreads = [float(x) for x in args.spreads.split(",")] if args.spreads else None
     except ValueError as exc:
         parser.error(f"--m takes integers, --spreads numbers, comma-separated ({exc})")
-    if min(m_values) < 1 or (spreads is not None and min(spreads) < 0):
-        parser.error("--m values must be >= 1 and --spreads >= 0 J")
+    if min(m_values) < 1 or (args.seeds is not None and args.seeds < 1):
+        parser.error("--m values and --seeds must be >= 1")
+    for spread in spreads or ():  # the field's own range, before any bound is computed
+        try:
+            reserve_scenario(Scenario.preset("paper-coverage"), spread)
+        except ScenarioError as exc:
+            parser.error(f"--spreads: {exc}")
     args.out.mkdir(parents=True, exist_ok=True)
     if args.study == "tightness":
         frame = tightness(range(args.seeds or 3), out_csv=args.out / "tightness.csv")
