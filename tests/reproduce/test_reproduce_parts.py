@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -20,6 +21,8 @@ from uavcharge.reproduce.experiments import (
     required_policies,
     tasks,
 )
+from uavcharge.reproduce.figures import LABELS
+from uavcharge.reproduce.report import _bound_verdict
 from uavcharge.reproduce.runner import run_tasks
 from uavcharge.reproduce.tables import backlog_growth, bound_table, ci_half, stable_after
 from uavcharge.scenario import Scenario
@@ -82,7 +85,7 @@ def _section_frame(reserve_seeds: tuple[int, ...]) -> pd.DataFrame:
          "bound_units": b, "intake_bound_units": b + 1.0, "bound_censored": False}
         for s, b in bound.items()
     ]  # fmt: skip
-    cov = {("paper", 0): 18.0, ("paper", 1): 15.2, ("paper", 2): 30.0}
+    cov = {("paper", 0): 18.0, ("paper", 1): 14.0, ("paper", 2): 30.0}
     cov |= {("reserve", 0): 19.0, ("reserve", 1): 15.6}
     rows += [
         {"experiment": "fig6", "policy": p, "param": 5.0, "seed": s, "coverage_units": c,
@@ -98,12 +101,13 @@ def _section_frame(reserve_seeds: tuple[int, ...]) -> pd.DataFrame:
 
 
 def test_the_bound_table_divides_each_run_by_its_own_seeds_bound() -> None:
-    """By hand: paper 18/20 = 90 % and 15.2/16 = 95 %, reserve 95 % and 97.5 %; Fig. 6's
-    seed 2 has no bound and is left out; the lowest seed is named."""
+    """By hand: paper 18/20 = 90 % and 14/16 = 87.5 %, reserve 19/20 = 95 % and 15.6/16 =
+    97.5 %; Fig. 6's seed 2 has no bound and is left out; the lowest seed is named (paper's
+    is seed 1, reserve's seed 0)."""
     t = bound_table(_section_frame((0, 1))).set_index("policy")
-    assert t.at["paper", "pct"] == pytest.approx((90.0 + 95.0) / 2)
+    assert t.at["paper", "pct"] == pytest.approx((90.0 + 87.5) / 2)
     assert t.at["reserve", "pct"] == pytest.approx((95.0 + 97.5) / 2)
-    assert (t.at["paper", "min_pct"], t.at["paper", "min_seed"]) == (pytest.approx(90.0), 0)
+    assert (t.at["paper", "min_pct"], t.at["paper", "min_seed"]) == (pytest.approx(87.5), 1)
     assert (t.at["reserve", "min_pct"], t.at["reserve", "min_seed"]) == (pytest.approx(95.0), 0)
     assert (t["n_seeds"] == 2).all() and t["bound_units"].tolist() == [18.0, 18.0]
     assert t["best"].to_dict() == {"reserve": True, "paper": False}
@@ -210,3 +214,29 @@ def test_a_plugin_policy_joins_the_figures(tmp_path) -> None:
     runs = pd.read_csv(out / "runs.csv")
     mine = runs[runs["policy"] == "nearest-charger"]
     assert set(mine["experiment"]) == {"fig5", "fig6"}
+
+
+def _best(policy: str, n_mbs: int, pct: float, min_pct: float, min_seed: int) -> dict[str, Any]:
+    return {"policy": policy, "n_mbs": n_mbs, "pct": pct, "min_pct": min_pct,
+            "min_seed": min_seed, "n_seeds": 2, "best": True}  # fmt: skip
+
+
+def test_the_bound_verdict_names_the_best_policy_its_means_and_its_lowest_seed() -> None:
+    """Two |M|, reserve best at both and tied with paper at 5 (the tied row with the better
+    lowest seed, paper's 96 %, stands for it); means 96-97 %: met on the mean, not seed by
+    seed at |M| = 10 alone."""
+    rows = [
+        _best("reserve", 5, 97.0, 94.5, 1),
+        _best("paper", 5, 97.0, 96.0, 0),
+        _best("reserve", 10, 96.0, 94.0, 1),
+        {**_best("paper", 10, 90.0, 89.0, 0), "best": False},
+    ]
+    text = _bound_verdict(rows)
+    reserve, paper = LABELS["reserve"], LABELS["paper"]
+    assert f"{reserve} at 2 (|M| = 5, 10); {paper} at 1 (|M| = 5)" in text
+    assert "Its mean reaches 96.0-97.0 % of the bound" in text
+    assert f"lowest single seed is 94.0 % ({reserve}, |M| = 10, seed 1)" in text
+    assert "**Met** on the mean" in text and ": at |M| = 10 its lowest seed is below it" in text
+    rows[2] = _best("reserve", 10, 94.5, 94.0, 1)
+    text = _bound_verdict(rows)
+    assert "**Not met** on the mean at 1 of 2 values of |M|: |M| = 10 (94.5 %)" in text

@@ -720,8 +720,8 @@ def _bound_verdict(rows: list[dict[str, Any]]) -> str:
         if not below:
             return text + ".\n"
         return text + (
-            f"; not on every single seed: one falls below it at |M| = "
-            f"{', '.join(map(str, below))}.\n"
+            f"; not on every single seed: at |M| = {', '.join(map(str, below))} its lowest "
+            "seed is below it.\n"
         )
     return text + (
         f"**Not met** on the mean at {len(short)} of {len(best)} values of |M|: "
