@@ -18,10 +18,12 @@ CASES = [(n, sc) for n, sc in tiny_cases() if n in ("2 MBS, 1 chg, table-i", "2 
 @pytest.mark.parametrize(("name", "sc"), CASES, ids=[n for n, _ in CASES])
 def test_the_schedule_stays_below_the_optimum_and_the_bound(name: str, sc: Scenario) -> None:
     opt = exhaustive_optimum(sc, 0)
-    cov, _ = reserve_best(sc.with_overrides({"policy.power": "min-pa"}), 0, (0.0, 2e3, 20e3))
+    run, _ = reserve_best(sc.with_overrides({"policy.power": "min-pa"}), 0, (0.0, 2e3, 20e3))
+    cov = run.coverage_time_s
     assert 0.0 < cov <= opt.coverage_time_s <= coverage_bound(sc, 0).bound_s
     # the registered policies' whole run, at the default spread, ends no later either
-    assert simulate(reserve_scenario(sc, 50e3), 0).coverage_time_s <= opt.coverage_time_s
+    spread_j = sc.policy.reserve_spread_j
+    assert simulate(reserve_scenario(sc, spread_j), 0).coverage_time_s <= opt.coverage_time_s
 
 
 def _paper(n_mbs: int, n_chg: int) -> Scenario:
@@ -58,3 +60,16 @@ def test_the_study_refuses_bad_lists_in_one_line(
     assert exit_info.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert message in err[-1] and not (tmp_path / "reserve.csv").exists()
+
+
+def test_the_study_counts_the_fallbacks_of_each_run(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A stage-2 rule that fails falls back in each of the 5 unit times of a 600 s run (no
+    drop in it); the study's row counts those, and none of the rule's own."""
+    row = study.reserve([1], [0], 600.0, spreads_j=(30e3,)).iloc[0]
+    assert row["fallbacks"] == 0 and row["reserve_units"] == 5.0
+
+    def broken(*args: object) -> None:
+        raise RuntimeError("broken rule")
+
+    monkeypatch.setattr("uavcharge.reserve.stage2_answer", broken)
+    assert study.reserve([1], [0], 600.0, spreads_j=(30e3,)).iloc[0]["fallbacks"] == 5

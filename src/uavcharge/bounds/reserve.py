@@ -40,8 +40,9 @@ def reserve_run(scenario: Scenario, seed: int, spread_j: float) -> Result:
     return sim.result()
 
 
-def reserve_best(scenario: Scenario, seed: int, spreads_j: Iterable[float]) -> tuple[float, float]:
-    """The longest coverage-time over ``spreads_j`` and the spread that reached it."""
-    runs = {s: reserve_run(scenario, seed, s).coverage_time_s for s in spreads_j}
-    best = max(runs, key=runs.__getitem__)
+def reserve_best(scenario: Scenario, seed: int, spreads_j: Iterable[float]) -> tuple[Result, float]:
+    """The run with the longest coverage-time over ``spreads_j`` and the spread that reached
+    it (of equal ones, the first)."""
+    runs = {s: reserve_run(scenario, seed, s) for s in spreads_j}
+    best = max(runs, key=lambda s: runs[s].coverage_time_s)
     return runs[best], best

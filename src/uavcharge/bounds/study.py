@@ -184,7 +184,8 @@ def reserve(
     spreads_j: Iterable[float] = RESERVE_SPREADS_J,
 ) -> pd.DataFrame:
     """Bound and the reserve schedule (best over ``spreads_j``, min PA) on the Fig. 6 grid,
-    one row per (|M|, seed); rows are appended to ``out_csv`` as they come."""
+    one row per (|M|, seed), with the number of that run's decisions that fell back; rows are
+    appended to ``out_csv`` as they come."""
     base = Scenario.preset("paper-coverage").with_overrides(
         {"timing.horizon_s": horizon_s, "policy.power": "min-pa"}
     )
@@ -192,7 +193,8 @@ def reserve(
     for m, seed in itertools.product(m_values, seeds):
         sc = base.with_overrides({"fleet.n_mbs": m})
         b = coverage_bound(sc, seed, tol_s=1.0)
-        cov, spread = reserve_best(sc, seed, spreads_j)
+        run, spread = reserve_best(sc, seed, spreads_j)
+        cov = run.coverage_time_s
         row = {
             "n_mbs": m,
             "seed": seed,
@@ -200,6 +202,8 @@ def reserve(
             "reserve_units": cov / sc.unit_time_s,
             "reserve_spread_kj": spread / 1e3,
             "reserve_pct_of_bound": 100.0 * cov / b.bound_s,
+            # decisions of that run that fell back to the named built-in rule
+            "fallbacks": [*run.stage1_status, *run.stage2_status].count("fallback"),
         }
         rows.append(row)
         _append(out_csv, row)
