@@ -74,17 +74,17 @@ def stage2_answer(inst: Stage2Instance, ctx: PolicyContext, arrays: Stage2Arrays
     # costs a charging drone (hover over u^c and u^m, and that send), [n_mbs, n_chg].
     eta = inst.mbs_eta[:, None] * inst.charger_eta[None, :]
     per_plate_w = inst.mbs_max_rx_power_w / np.maximum(inst.mbs_plates, 1)
-    full = per_plate_w[:, None] * inst.phase_s / eta
-    unit_cost = inst.charger_hold_power_w[None, :] * (inst.phase_s + uc_s) + full
-    # units at the cap it can stay after this one: the swaps it saves later
-    after = (
+    full_send_j = per_plate_w[:, None] * inst.phase_s / eta
+    unit_cost_j = inst.charger_hold_power_w[None, :] * (inst.phase_s + uc_s) + full_send_j
+    # units at the cap it can stay after this one: the swaps it saves later, [n_mbs, n_chg]
+    spare_after_j = (
         inst.charger_energy_j[None, :]
         - inst.charger_reserve_j[None, :]
         - inst.travel_energy_j
         - inst.charger_hold_power_w[None, :] * (inst.phase_s - inst.travel_time_s + uc_s)
         - limit
     )
-    stint = 1.0 + np.maximum(after, 0.0) / unit_cost
+    stay_units = 1.0 + np.maximum(spare_after_j, 0.0) / unit_cost_j
     # a drone beside another of the weakest stays for it
     beside = inst.travel_time_s[weak] < 1e-9  # [n_weak, n_chg]
     n_beside = beside.sum(axis=0)  # [n_chg]
@@ -95,9 +95,10 @@ def stage2_answer(inst: Stage2Instance, ctx: PolicyContext, arrays: Stage2Arrays
             # the least transfer lost to flight (the window's unused part) per unit of the
             # stay: a drone beside r with a full window loses nothing; a full one from the
             # tower loses its flight once over a long stay, a nearly empty one soon again
-            loss = np.maximum(full[r, cand] - limit[r, cand], 0.0) / stint[r, cand]
-            taken = (n_beside - beside[k])[cand] > 0
-            best = np.lexsort((-stint[r, cand], loss, taken))[0]
+            lost_j = np.maximum(full_send_j[r, cand] - limit[r, cand], 0.0)  # [n_cand]
+            taken = (n_beside - beside[k])[cand] > 0  # [n_cand]
+            stay = stay_units[r, cand]
+            best = np.lexsort((-stay, lost_j / stay, taken))[0]
             answer[cand[best]] = r
     # An airborne drone left idle hovers through the phase anyway (with charger_idle = "land"
     # stage 1 has landed it: none is left): serving costs the energy it sends and little more,
