@@ -139,10 +139,11 @@ def _swap(soc_beside: float, soc_near: float) -> str:
         # Full window = 160 W x 60 s / 0.81^2 = 14.6 kJ sent; a unit beside costs 168.5 W x 120 s
         # + 14.6 kJ = 34.9 kJ. The drone beside can send a full window: nothing is lost.
         (0.9, 1.0, "beside"),
-        # Beside: 16 kJ - 10.1 kJ hover leaves less than a window's hover: it sends (almost)
-        # nothing. Near: 5 s of flight, 55 s window (1.2 kJ of the window lost) but 38.5 -
-        # 10.1 kJ lasts this unit only: 1.2 kJ lost per unit. Tower: 608 m = 30.4 s of flight,
-        # 7.4 kJ lost, but 321 kJ stays about 9 units: 0.8 kJ per unit. The tower's drone.
+        # Beside: 16 kJ - 10.1 kJ hover leaves less than a window's hover: it cannot serve.
+        # Near: 5 s of flight, 55 s window (1.2 kJ of the window lost) but 38.5 - 10.1 kJ
+        # lasts this unit only: 1.2 kJ lost per unit. Tower: 608 m = 30.4 s of flight, the
+        # transfer from the next 1 s slot (31 s), 7.6 kJ lost, but 321 kJ stays about 9 units:
+        # 0.8 kJ per unit. The tower's drone.
         (0.05, 0.12, "tower"),
         # Near with 193 - 10 kJ stays about 5 units: 1.2 / 5 = 0.23 kJ per unit. The near one.
         (0.05, 0.6, "near"),
