@@ -1,8 +1,9 @@
-"""The ``reserve`` policies: serve only the weakest MBS drones, park the other charging drones.
+"""The ``reserve`` policies: serve the weakest MBS drones, park the other charging drones.
 
 The rule follows what the bound's relaxation does on the Fig. 6 grid (docs/bounds.md §10): it
-serves only the weakest MBS drones and parks every other charging drone on the tower (a parked
-drone draws nothing, an idle airborne one hovers at h). ``policy.reserve_spread_j`` is its one
+serves the weakest MBS drones by the drones best placed to stay with them, and parks every
+other charging drone on the tower (a parked drone draws nothing, an idle airborne one hovers at
+h; one that cannot park yet serves another MBS drone). ``policy.reserve_spread_j`` is its one
 parameter:
 
 - stage 2: the MBS drones within ``reserve_spread_j`` of the weakest one (energy above the drop
