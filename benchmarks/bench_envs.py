@@ -4,19 +4,61 @@ The fleet is kept alive for the whole horizon (a battery 300 times Table I's, so
 drops and every step does the full work of a unit time), actions are drawn at random from the
 action space (seeded; infeasible choices are repaired, as in training), and an episode that
 ends is reset. The vectorized figures step several envs through Gymnasium's vector API: total
-env steps per second. Run alone: ``python -m benchmarks.run --only envs``.
+env steps per second. Then the dispatch env against main @ ``REFERENCE`` (before the env
+speed-ups), side by side: the reference unpacked with ``git archive``, both in fresh processes,
+alternating round by round (``benchmarks.run.alternate``). Run alone:
+``python -m benchmarks.run --only envs``.
 """
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable
 from typing import Any
 
-from benchmarks.run import Goal, Section, Settings, median, progress
+from benchmarks.run import (
+    Goal,
+    Section,
+    Settings,
+    alternate,
+    fmt_ratio,
+    median,
+    progress,
+    reference_sources,
+    round_ratio,
+)
 
 GOAL_STEPS_PER_S = 2000.0
 ALIVE = {"drone.battery_capacity_j": 300 * 321206.4}
+REFERENCE = "6710029"  # main before the env speed-ups (branch env-speed)
+
+# ``python -c CHILD OVERRIDES FIRST WARM N``: the dispatch env (flat observation) on the paper
+# preset with OVERRIDES (JSON), random actions as in steps_per_s. Times the FIRST steps of the
+# process (the power loop still in Python), steps on untimed to WARM in all (past the switch to
+# the compiled loop, at the first reset after 50 000 slots: a learning loop's steady state),
+# then times N steps; prints steps per wall second and per CPU second of both stretches.
+CHILD = """
+import json, sys, time
+import gymnasium as gym
+from uavcharge import Scenario
+from uavcharge.envs import DISPATCH_ID
+sc = Scenario.preset("paper").with_overrides(json.loads(sys.argv[1]))
+env = gym.make(DISPATCH_ID, scenario=sc, observation="flat")
+env.action_space.seed(0)
+env.reset(seed=0)
+def steps(n):
+    t0, c0 = time.perf_counter(), time.process_time()
+    for _ in range(n):
+        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        if terminated or truncated:
+            env.reset()
+    return [n / (time.perf_counter() - t0), n / max(time.process_time() - c0, 1e-9)]
+first, warm, n = (int(a) for a in sys.argv[2:5])
+cold = steps(first)
+steps(warm - first)
+print(json.dumps({"first": cold, "steady": steps(n)}))
+"""
 
 
 def _paper(**policy: str) -> Any:
@@ -96,6 +138,7 @@ def run(settings: Settings) -> Section:
             first[0] >= GOAL_STEPS_PER_S,
         )
     )
+    _against_reference(section, settings)
     section.notes = [
         "one dispatch step is a whole unit time: stage 2 checked and applied, the next stage 1 "
         "solved, and 120 power-control slots; a power step is one slot",
@@ -104,3 +147,39 @@ def run(settings: Settings) -> Section:
         "on a loaded machine it is the steadier figure (the load average is in the header)",
     ]
     return section
+
+
+def _against_reference(section: Section, settings: Settings) -> None:
+    """Rows of the dispatch env against main @ REFERENCE, fresh processes alternating."""
+    rounds, first, warm, n = (3, 120, 540, 240) if settings.quick else (6, 120, 600, 600)
+    with reference_sources(REFERENCE) as sources:
+        if isinstance(sources, str):
+            section.notes.append(f"{sources}; the dispatch env against it not measured")
+            return
+        args = ["-c", CHILD, json.dumps(ALIVE), str(first), str(warm), str(n)]
+        out = alternate(sources, args, rounds, "envs: dispatch env against the reference")
+    for stretch, label in (
+        ("first", f"first {first} steps of a process (power loop in Python)"),
+        ("steady", f"steps {warm}-{warm + n} (compiled power loop: a learning loop)"),
+    ):
+        rates = {name: [r[stretch] for r in per_round] for name, per_round in out.items()}
+        wall = {name: [w for w, _ in r] for name, r in rates.items()}
+        cpu = {name: [c for _, c in r] for name, r in rates.items()}
+        # rates, not times: this tree over the reference, > 1 where this tree is faster
+        ratio = round_ratio(wall["this tree"], wall["reference"])
+        cpu_ratio = round_ratio(cpu["this tree"], cpu["reference"])
+        ref, new = median(wall["reference"]), median(wall["this tree"])
+        ref_cpu, new_cpu = median(cpu["reference"]), median(cpu["this tree"])
+        section.rows.append({"against": REFERENCE, "stretch": stretch, "wall": wall, "cpu": cpu})
+        section.table.append(
+            [f"dispatch, main @ {REFERENCE}", label, "1", f"{ref:,.0f}",
+             f"{ref / GOAL_STEPS_PER_S:.2f}×", f"{ref_cpu:,.0f}"]
+        )  # fmt: skip
+        section.table.append(
+            [f"dispatch, this tree ({fmt_ratio(ratio)}; CPU {fmt_ratio(cpu_ratio)})", label, "1",
+             f"{new:,.0f}", f"{new / GOAL_STEPS_PER_S:.2f}×", f"{new_cpu:,.0f}"]
+        )  # fmt: skip
+    section.notes.append(
+        f"against main @ {REFERENCE}: {rounds} rounds, each a fresh process per tree in turn; "
+        "the ratio is the median over rounds of this tree's steps/s over the reference's"
+    )

@@ -63,6 +63,8 @@ class DispatchCore:
         self.sim: Simulation | None = None
         self.last_repair: Repair | None = None  # what the rule changed in the last step
         self.repaired_total = 0
+        self._masks: NDArray[np.bool_] | None = None  # masks() at the decision self._masks_at
+        self._masks_at: tuple[int, object] | None = None
 
     # ------------------------------------------------------------------ episode
     def reset(self, seed: int) -> dict[str, NDArray[np.float32]]:
@@ -73,7 +75,9 @@ class DispatchCore:
             self.sim.reset(seed)
         self.sim.advance()  # unit 0's stage 1, the scenario's policy, and u^c
         self._drop_s = np.full(self.n_mbs, np.inf)  # [n_mbs] drop instant of each MBS drone
+        self._n_dropped = 0  # MBS drones with a drop instant
         self._n_events = 0
+        self._masks_at = None
         self._read_events()
         self._t = self.sim.time_s
         self._delivered_j = self.sim.delivered_to_mbs_j
@@ -85,8 +89,18 @@ class DispatchCore:
         return self.scales.dispatch(sim, sim.state)
 
     def masks(self) -> NDArray[np.bool_]:
-        """[n_chg, n_mbs + 1] the choices feasible alone (see :mod:`uavcharge.envs.repair`)."""
-        return allowed_pairs(self._live())
+        """[n_chg, n_mbs + 1] the choices feasible alone (see :mod:`uavcharge.envs.repair`).
+
+        Worked out once per decision (the step's repair and the agent's masks share it) and
+        read-only: copy it to change it.
+        """
+        sim = self._live()
+        at = (sim.unit, sim.pending)
+        if self._masks is None or self._masks_at != at:
+            self._masks = allowed_pairs(sim)
+            self._masks.setflags(write=False)
+            self._masks_at = at
+        return self._masks
 
     def step(self, action: ArrayLike) -> tuple[float, bool, bool, dict[str, Any]]:
         """Unit k's stage 2 from ``action``, then unit k+1's stage 1: (reward, terminated,
@@ -114,7 +128,7 @@ class DispatchCore:
             "repaired_ineligible": fixed.ineligible,
             "repaired_plates": fixed.plates,
             "repaired_total": self.repaired_total,
-            "mbs_in_service": int(np.count_nonzero(np.isinf(self._drop_s))),
+            "mbs_in_service": self.n_mbs - self._n_dropped,
             "terms": terms,
         }
         self.last_repair = fixed
@@ -145,21 +159,23 @@ class DispatchCore:
         mbs = [(e.index, e.time_s) for e in new if e.kind == "mbs"]
         for i, t in mbs:
             self._drop_s[i] = t
+        if mbs:
+            self._n_dropped = int(np.count_nonzero(np.isfinite(self._drop_s)))
         return np.array([len(mbs), len(new) - len(mbs)])
 
     def _terminated(self) -> bool:
-        dropped = np.isfinite(self._drop_s)
         if self.terminate_on == "all-dropped":
-            return bool(dropped.all())
-        return self.terminate_on == "first-drop" and bool(dropped.any())
+            return self._n_dropped == self.n_mbs
+        return self.terminate_on == "first-drop" and self._n_dropped > 0
 
     def _terms(self, drops: NDArray[np.int64]) -> dict[str, float]:
         mbs_drops, charger_drops = drops
         sim = self._live()
         t0, t1 = self._t, sim.time_s
         u = self.scenario.unit_time_s
-        served = np.clip(self._drop_s, t0, t1) - t0  # [n_mbs] time in service in the window
-        first = np.clip(self._drop_s.min(), t0, t1) - t0
+        # [n_mbs] time in service in the window (np.clip's arithmetic, without its wrapper)
+        served = np.minimum(np.maximum(self._drop_s, t0), t1) - t0
+        first = min(max(float(self._drop_s.min()), t0), t1) - t0
         delivered = sim.delivered_to_mbs_j
         terms = {
             "in-service": float(served.sum() / u),
@@ -242,8 +258,9 @@ class ChargingDispatchEnv(gym.Env):
         return self._obs(self.core.observe()), reward, terminated, truncated, info
 
     def action_masks(self) -> NDArray[np.bool_]:
-        """[n_chargers * (n_mbs + 1)] the feasible choices, charger by charger (MaskablePPO)."""
-        return self.core.masks().ravel()
+        """[n_chargers * (n_mbs + 1)] the feasible choices, charger by charger (MaskablePPO);
+        a copy of :meth:`DispatchCore.masks`, the agent's to keep or change."""
+        return self.core.masks().flatten()
 
     def policy_action(self, name: str | None = None) -> NDArray[np.int64]:
         """The action a built-in stage-2 policy would take now (see DispatchCore.policy_action)."""

@@ -15,7 +15,7 @@ stage-2 instance), never computed by physics of its own. The scales:
 from __future__ import annotations
 
 import math
-from typing import Any, cast
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -84,9 +84,12 @@ class Observation:
         self.space = gym.spaces.flatten_space(dict_space) if self.flat else dict_space
 
     def __call__(self, obs: dict[str, F32]) -> dict[str, F32] | F32:
-        if self.flat:  # flatten is typed for every kind of space; of a Dict of Boxes: one array
-            return cast(F32, gym.spaces.flatten(self.dict_space, obs))
-        return obs
+        return self.flatten(obs) if self.flat else obs
+
+    def flatten(self, obs: dict[str, F32]) -> F32:
+        """``gymnasium.spaces.flatten`` of a Dict of float32 Boxes, the same array: each entry
+        raveled, in the space's key order, concatenated (without flatten's dispatch per key)."""
+        return np.concatenate([obs[key].ravel() for key in self.dict_space.spaces])
 
 
 class Scales:
@@ -114,7 +117,10 @@ class Scales:
             prob = sim.problem()
             _, max_send = prob.context.arrays.limits
             rx = np.clip(max_send * self.eta2 / self.capacity_j, 0.0, 1.0)
-            pair[np.ix_(prob.rows, prob.cols)] = rx
+            if prob.rows.size == n_m and prob.cols.size == n_c:  # everyone in service
+                pair[:] = rx
+            else:
+                pair[np.ix_(prob.rows, prob.cols)] = rx
         dist = cdist(st.mbs_pos_m, st.charger_pos_m) / self.diagonal_m
         return {
             "charger_soc": np.clip(st.charger_soc, 0.0, 1.0).astype(np.float32),

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 from pettingzoo import ParallelEnv
 
 from uavcharge.envs.dispatch import DispatchCore
-from uavcharge.envs.observe import Scales, agent_space, dispatch_space
+from uavcharge.envs.observe import Observation, Scales, agent_space, dispatch_space
 from uavcharge.envs.scenario import next_seed
 from uavcharge.scenario import Scenario
 
@@ -56,8 +56,8 @@ class ChargingDispatchParallelEnv(ParallelEnv):
         # PettingZoo's test wants the same object on every call: one per agent, made once.
         self.observation_spaces = {a: obs_space for a in self.possible_agents}
         self.action_spaces = {a: gym.spaces.Discrete(n_m + 1) for a in self.possible_agents}
-        self._global_space = dispatch_space(self.core.scenario)
-        self.state_space = gym.spaces.flatten_space(self._global_space)
+        self._global = Observation(dispatch_space(self.core.scenario), "flat")
+        self.state_space = self._global.space
         self._rng = np.random.default_rng()
 
     def observation_space(self, agent: str) -> gym.spaces.Space[Any]:
@@ -105,8 +105,7 @@ class ChargingDispatchParallelEnv(ParallelEnv):
 
     def state(self) -> NDArray[np.float32]:
         """The whole fleet, as the single-agent env's flat observation."""
-        # flatten is typed for every kind of space; of a Dict of Boxes it is one float32 array
-        return cast(NDArray[np.float32], gym.spaces.flatten(self._global_space, self._obs))
+        return self._global.flatten(self._obs)
 
     def _agent_obs(self, agents: list[str]) -> dict[str, dict[str, NDArray[Any]]]:
         rows = Scales.agents(self._obs)

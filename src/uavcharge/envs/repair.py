@@ -57,7 +57,10 @@ def allowed_pairs(sim: Simulation) -> BoolArray:
     if sim.pending == "stage2":
         prob = sim.problem()
         eligible, _ = prob.context.arrays.limits  # [n_live_mbs, n_live_chg]
-        allow[np.ix_(prob.cols, prob.rows)] = eligible.T
+        if prob.rows.size == n_m and prob.cols.size == n_c:  # everyone in service
+            allow[:, :n_m] = eligible.T
+        else:
+            allow[np.ix_(prob.cols, prob.rows)] = eligible.T
     return allow
 
 
@@ -71,14 +74,16 @@ def repair(action: ArrayLike, allow: BoolArray, plates: int) -> Repair:
     inside = (a >= 0) & (a <= n_none)
     ok = inside & allow[np.arange(n_c), np.where(inside, a, n_none)]
     choice = np.where(ok, a, n_none)
-    ineligible = int(np.count_nonzero(~ok))
+    ineligible = n_c - int(np.count_nonzero(ok))
     # Eq. (15): per MBS drone, rank its chargers by index; those past its plates lose it.
-    matched = np.flatnonzero(choice < n_none)  # ascending charger index
-    order = matched[np.argsort(choice[matched], kind="stable")]
-    rows = choice[order]
-    starts = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]]) if rows.size else rows
-    rank = np.arange(rows.size) - np.repeat(starts, np.diff(np.r_[starts, rows.size]))
-    over = order[rank >= plates]
-    choice[over] = n_none
+    counts = np.bincount(choice, minlength=n_none + 1)  # [n_mbs + 1], "none" last
+    n_over = 0
+    if counts[:n_none].max(initial=0) > plates:
+        order = np.argsort(choice, kind="stable")  # by MBS drone, then by charger index
+        rows = choice[order]
+        rank = np.arange(n_c) - rows.searchsorted(rows)  # place among its MBS drone's chargers
+        over = order[(rank >= plates) & (rows < n_none)]
+        choice[over] = n_none
+        n_over = over.size
     assignment = np.where(choice < n_none, choice, -1)
-    return Repair(assignment, ineligible, int(over.size), choice != a)
+    return Repair(assignment, ineligible, n_over, choice != a)
