@@ -37,7 +37,8 @@ REFERENCE = "6710029"  # main before the env speed-ups (branch env-speed)
 # preset with OVERRIDES (JSON), random actions as in steps_per_s. Times the FIRST steps of the
 # process (the power loop still in Python), steps on untimed to WARM in all (past the switch to
 # the compiled loop, at the first reset after 50 000 slots: a learning loop's steady state),
-# then times N steps; prints steps per wall second and per CPU second of both stretches.
+# then times N steps; then simulate() alone, 3 runs (the engine's floor for one step: a unit
+# time). Prints steps (unit times) per wall second and per CPU second of each.
 CHILD = """
 import json, sys, time
 import gymnasium as gym
@@ -57,7 +58,15 @@ def steps(n):
 first, warm, n = (int(a) for a in sys.argv[2:5])
 cold = steps(first)
 steps(warm - first)
-print(json.dumps({"first": cold, "steady": steps(n)}))
+steady = steps(n)
+# The engine alone on the same unit times: simulate() with the scenario's own stage 2.
+from uavcharge import simulate
+t0, c0 = time.perf_counter(), time.process_time()
+for seed in range(3):
+    simulate(sc, seed)
+units = 3 * sc.n_units
+engine = [units / (time.perf_counter() - t0), units / (time.process_time() - c0)]
+print(json.dumps({"first": cold, "steady": steady, "engine": engine}))
 """
 
 
@@ -158,9 +167,10 @@ def _against_reference(section: Section, settings: Settings) -> None:
             return
         args = ["-c", CHILD, json.dumps(ALIVE), str(first), str(warm), str(n)]
         out = alternate(sources, args, rounds, "envs: dispatch env against the reference")
-    for stretch, label in (
-        ("first", f"first {first} steps of a process (power loop in Python)"),
-        ("steady", f"steps {warm}-{warm + n} (compiled power loop: a learning loop)"),
+    for what, stretch, label in (
+        ("dispatch", "first", f"first {first} steps of a process (power loop in Python)"),
+        ("dispatch", "steady", f"steps {warm}-{warm + n} (compiled power loop: a learning loop)"),
+        ("simulate()", "engine", "3 runs after those steps; unit times/s (stage 2 paper)"),
     ):
         rates = {name: [r[stretch] for r in per_round] for name, per_round in out.items()}
         wall = {name: [w for w, _ in r] for name, r in rates.items()}
@@ -172,14 +182,16 @@ def _against_reference(section: Section, settings: Settings) -> None:
         ref_cpu, new_cpu = median(cpu["reference"]), median(cpu["this tree"])
         section.rows.append({"against": REFERENCE, "stretch": stretch, "wall": wall, "cpu": cpu})
         section.table.append(
-            [f"dispatch, main @ {REFERENCE}", label, "1", f"{ref:,.0f}",
+            [f"{what}, main @ {REFERENCE}", label, "1", f"{ref:,.0f}",
              f"{ref / GOAL_STEPS_PER_S:.2f}×", f"{ref_cpu:,.0f}"]
         )  # fmt: skip
         section.table.append(
-            [f"dispatch, this tree ({fmt_ratio(ratio)}; CPU {fmt_ratio(cpu_ratio)})", label, "1",
+            [f"{what}, this tree ({fmt_ratio(ratio)}; CPU {fmt_ratio(cpu_ratio)})", label, "1",
              f"{new:,.0f}", f"{new / GOAL_STEPS_PER_S:.2f}×", f"{new_cpu:,.0f}"]
         )  # fmt: skip
-    section.notes.append(
+    section.notes += [
         f"against main @ {REFERENCE}: {rounds} rounds, each a fresh process per tree in turn; "
-        "the ratio is the median over rounds of this tree's steps/s over the reference's"
-    )
+        "the ratio is the median over rounds of this tree's steps/s over the reference's",
+        "simulate(): the same scenario's unit times with its own stage 2 (paper) and no env "
+        "around them, the floor of a dispatch step up to the stage-2 solve an action replaces",
+    ]

@@ -14,7 +14,7 @@ from gymnasium.utils.env_checker import check_env
 
 from uavcharge import Scenario, ScenarioError, simulate
 from uavcharge.contract import PolicyError
-from uavcharge.envs import DISPATCH_ID, ChargingDispatchEnv
+from uavcharge.envs import DISPATCH_ID, ChargingDispatchEnv, allowed_pairs
 from uavcharge.physics import hover_power_w
 
 
@@ -202,3 +202,29 @@ def test_import_uavcharge_does_not_import_gymnasium() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_masks_and_the_flat_observation_equal_fresh_ones_after_every_step() -> None:
+    # Masks are worked out once per decision and observations concatenated without
+    # gymnasium's flatten: each must equal what is built afresh, at every step.
+    env = ChargingDispatchEnv("tiny", {**DRAINING, "fleet.mbs_plates": 2}, observation="flat")
+    dict_space = env._obs.dict_space
+    env.action_space.seed(1)
+    obs, _ = env.reset(seed=6)
+    done, steps = False, 0
+    while not done:
+        fresh = allowed_pairs(env.sim)
+        mask = env.action_masks()
+        assert np.array_equal(mask, fresh.ravel())
+        mask[:] = False  # the agent's copy: changing it changes nothing in the env
+        assert np.array_equal(env.core.masks(), fresh)
+        with pytest.raises(ValueError, match="read-only"):
+            env.core.masks()[0, 0] = True
+        built = env.core.observe()
+        assert obs.tobytes() == gym.spaces.flatten(dict_space, built).tobytes()
+        obs, _, terminated, truncated, info = env.step(env.action_space.sample())
+        assert info["mbs_in_service"] == int(env.sim.state.mbs_alive.sum())
+        done, steps = terminated or truncated, steps + 1
+    assert info["mbs_in_service"] < env.core.n_mbs and steps > 1  # drones did drop on the way
+    assert not allowed_pairs(env.sim)[:, :-1].any()  # the episode is over: only "none" is left
+    assert np.array_equal(env.core.masks(), allowed_pairs(env.sim))

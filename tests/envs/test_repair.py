@@ -52,3 +52,37 @@ def test_masks_are_exact_and_every_repair_is_feasible(seed: int, plates: int) ->
             assert fixed.total > 0
             sim.fork().advance(Decision(fixed.assignment))  # never rejected
     assert 1 < accepted_count < (n_m + 1) ** n_c
+
+
+def _literal_rule(action: np.ndarray, allow: np.ndarray, plates: int) -> tuple[list[int], int, int]:
+    """The module's rule read literally, charger by charger in index order."""
+    n_none = allow.shape[1] - 1
+    taken = [0] * n_none
+    out, ineligible, over = [], 0, 0
+    for j, a in enumerate(action.tolist()):
+        if not (0 <= a <= n_none and allow[j, a]):
+            ineligible += 1
+            a = n_none
+        if a < n_none and taken[a] >= plates:
+            over += 1
+            a = n_none
+        if a < n_none:
+            taken[a] += 1
+        out.append(a if a < n_none else -1)
+    return out, ineligible, over
+
+
+@pytest.mark.parametrize("plates", [1, 2, 3])
+def test_the_rule_matches_its_literal_reading_on_random_actions(plates: int) -> None:
+    rng = np.random.default_rng(plates)
+    for _ in range(300):
+        n_c, n_m = int(rng.integers(1, 12)), int(rng.integers(1, 6))
+        allow = rng.random((n_c, n_m + 1)) < rng.uniform(0.2, 1.0)
+        allow[:, n_m] = True
+        action = rng.integers(-2, n_m + 3, size=n_c)  # out-of-range choices on both sides
+        fixed = repair(action, allow, plates)
+        assignment, ineligible, over = _literal_rule(action, allow, plates)
+        assert fixed.assignment.tolist() == assignment
+        assert (fixed.ineligible, fixed.plates) == (ineligible, over)
+        chosen = np.where(fixed.assignment >= 0, fixed.assignment, n_m)
+        assert fixed.changed.tolist() == (chosen != action).tolist()
