@@ -32,6 +32,7 @@ from benchmarks.run import (
 GOAL_STEPS_PER_S = 2000.0
 ALIVE = {"drone.battery_capacity_j": 300 * 321206.4}
 REFERENCE = "6710029"  # main before the env speed-ups (branch env-speed)
+WARM_STEPS = 540  # untimed steps of a process before its timed ones: 9 episodes of 60
 
 # ``python -c CHILD OVERRIDES FIRST WARM N``: the dispatch env (flat observation) on the paper
 # preset with OVERRIDES (JSON), random actions as in steps_per_s. Times the FIRST steps of the
@@ -126,6 +127,10 @@ def run(settings: Settings) -> Section:
         ("power", "one slot per step, stages paper",
          lambda: gym.make(POWER_ID, scenario=paper, observation="flat"), 20 * n_steps),
     ]  # fmt: skip
+    # A learning loop's steady state: the power loop compiled (from the first reset after
+    # 50 000 slots of this process), as in the rows against the reference below.
+    progress(f"envs: warm-up, {WARM_STEPS} dispatch steps")
+    steps_per_s(dispatch(paper), WARM_STEPS, 1)
     first = None
     for name, setting, make, steps in cases:
         progress(f"envs: {name}, {setting}")
@@ -152,6 +157,9 @@ def run(settings: Settings) -> Section:
         "one dispatch step is a whole unit time: stage 2 checked and applied, the next stage 1 "
         "solved, and 120 power-control slots; a power step is one slot",
         "×2 sync steps two envs in this process, ×2 async in two worker processes (2 cores)",
+        f"the rows above follow {WARM_STEPS} untimed dispatch steps of this process, so its "
+        "power loop is compiled (a learning loop's steady state); the async workers are new "
+        "processes and serve their first 50 000 slots (about 420 steps) in Python",
         "steps per CPU-s: per second of this process's CPU time, what an idle core would give; "
         "on a loaded machine it is the steadier figure (the load average is in the header)",
     ]
@@ -160,7 +168,8 @@ def run(settings: Settings) -> Section:
 
 def _against_reference(section: Section, settings: Settings) -> None:
     """Rows of the dispatch env against main @ REFERENCE, fresh processes alternating."""
-    rounds, first, warm, n = (3, 120, 540, 240) if settings.quick else (6, 120, 600, 600)
+    rounds, first, n = (3, 120, 240) if settings.quick else (6, 120, 600)
+    warm = WARM_STEPS
     with reference_sources(REFERENCE) as sources:
         if isinstance(sources, str):
             section.notes.append(f"{sources}; the dispatch env against it not measured")
