@@ -74,7 +74,7 @@ class ChargingDispatchParallelEnv(ParallelEnv):
             self._rng = np.random.default_rng(seed)
         sim_seed = next_seed(seed, self._rng)
         self._obs = self.core.reset(sim_seed)
-        alive = self.core._live().state.charger_alive
+        alive = self._obs["charger_alive"] > 0  # [n_chg] as the observation reads it
         self.agents = [a for a, j in self._index.items() if alive[j]]
         info = {"seed": sim_seed, "unit": 0}
         return self._agent_obs(self.agents), {a: dict(info) for a in self.agents}
@@ -91,7 +91,7 @@ class ChargingDispatchParallelEnv(ParallelEnv):
         live = self.agents
         reward, terminated, truncated, info = self.core.step(joint)
         self._obs = self.core.observe()
-        alive = self.core._live().state.charger_alive
+        alive = self._obs["charger_alive"] > 0
         fixed = self.core.last_repair
         if fixed is None:  # core.step sets it
             raise RuntimeError("the step left no repair record")
