@@ -198,9 +198,20 @@ def _against_reference(section: Section, settings: Settings) -> None:
             [f"{what}, this tree ({fmt_ratio(ratio)}; CPU {fmt_ratio(cpu_ratio)})", label, "1",
              f"{new:,.0f}", f"{new / GOAL_STEPS_PER_S:.2f}×", f"{new_cpu:,.0f}"]
         )  # fmt: skip
+    # The same process's env steps against its engine alone, per round: the load, which
+    # moves both trees' figures by tens of percent from round to round, cancels in the ratio.
+    over = {
+        name: median([r["engine"][1] / r["steady"][1] for r in per_round])
+        for name, per_round in out.items()
+    }
+    section.rows.append({"against": REFERENCE, "step_over_unit_time_cpu": over})
     section.notes += [
+        f"a dispatch step in CPU time, over simulate()'s unit time in the same process (median "
+        f"of the rounds): main @ {REFERENCE} {over['reference']:.2f}×, this tree "
+        f"{over['this tree']:.2f}× (1× would be an env that costs nothing over the engine)",
         f"against main @ {REFERENCE}: {rounds} rounds, each a fresh process per tree in turn; "
-        "the ratio is the median over rounds of this tree's steps/s over the reference's",
+        "the ratio is the median over rounds of this tree's steps/s over the reference's; the "
+        "simulate() rows run the same engine in both trees, so their ratio shows the noise",
         "simulate(): the same scenario's unit times with its own stage 2 (paper) and no env "
         "around them, the floor of a dispatch step up to the stage-2 solve an action replaces",
     ]
