@@ -73,7 +73,7 @@ def _paper(n_mbs: int, n_chg: int, spread_j: float) -> Scenario:
     )
 
 
-def test_a_zero_spread_serves_the_weakest_alone_and_parks_the_rest() -> None:
+def test_a_zero_spread_serves_the_weakest_first_and_parks_the_rest() -> None:
     sim = Simulation(_paper(4, 6, 0.0), 3)
     first = sim.problem()
     parked = reserve_stage1(first.instance, first.context).assignment
@@ -84,19 +84,72 @@ def test_a_zero_spread_serves_the_weakest_alone_and_parks_the_rest() -> None:
     assert flight[parked >= 0].max() <= flight[parked < 0].min()
     sim.advance(first.decision(parked))
     pb = sim.problem()
-    served = reserve_stage2(pb.instance, pb.context).assignment
-    weakest = int(np.argmin(sim.state.mbs_energy_j))
-    assert set(pb.rows[served[served >= 0]].tolist()) == {weakest}
-    assert (served >= 0).sum() == 1
-    # the one serving is airborne (the 2 not parked), not one of the 4 just parked
-    assert not sim.state.charger_landed[pb.cols[served >= 0]].any()
-    idle = pb.cols[(served < 0) & ~sim.state.charger_landed[pb.cols]]  # the other airborne one
+    inst = pb.instance
+    served = reserve_stage2(inst, pb.context).assignment
+    landed = sim.state.charger_landed[pb.cols]  # [n_chg]
+    ok = pb.context.arrays.limits[0]
+    weakest = int(np.argmin(inst.mbs_energy_j))
+    assert (served == weakest).sum() == 1  # which drone: test_a_swap_...
+    # the airborne drones left idle would hover anyway: each serves the weakest MBS drone it
+    # can reach; the parked ones stay parked
+    others = np.flatnonzero((served >= 0) & (served != weakest))
+    assert not landed[others].any()
+    assert (served[~landed] >= 0).all()
+    left = np.delete(np.arange(inst.mbs_energy_j.size), weakest)
+    for k in others:
+        reachable = left[ok[left, k]]
+        assert inst.mbs_energy_j[served[k]] == inst.mbs_energy_j[reachable].min()
+    beside_other = pb.cols[others]
     sim.advance(pb.decision(served))
-    # next unit: the plates stay full, the idle airborne drone (beside no MBS drone) first
+    # next unit: the plates stay full, first with the airborne drones beside no weakest drone
     nxt = sim.problem()
     again = reserve_stage1(nxt.instance, nxt.context).assignment
     assert (again >= 0).sum() == plates
-    assert idle.size == 1 and (again[nxt.cols == idle[0]] >= 0).all()
+    assert beside_other.size >= 1
+    assert (again[np.isin(nxt.cols, beside_other)] >= 0).all()
+
+
+def _swap(soc_beside: float, soc_near: float) -> str:
+    """The drone reserve's stage 2 sends to one MBS drone (600, 375) after an empty stage 1:
+    "beside" hovers at it, "tower" is parked full on the tower (0, 375), "near" hovers 100 m
+    away."""
+    sc = Scenario.preset("paper-coverage").with_overrides(
+        {
+            **BOTH,
+            "layout.towers": [[0.0, 375.0]],
+            "layout.mbs": [[600.0, 375.0]],
+            "layout.mbs_soc": [0.5],
+            "layout.chargers": [[600.0, 375.0], [0.0, 375.0, 0.0], [700.0, 375.0]],
+            "layout.charger_soc": [soc_beside, 1.0, soc_near],
+        }
+    )
+    sim = Simulation(sc, 0)
+    sim.advance(np.full(3, -1))  # no drone to the tower: the airborne ones hover 60 s
+    pb = sim.problem()
+    answer = reserve_stage2(pb.instance, pb.context).assignment
+    (j,) = pb.cols[answer == 0]
+    return ("beside", "tower", "near")[j]
+
+
+@pytest.mark.parametrize(
+    ("soc_beside", "soc_near", "chosen"),
+    [
+        # Full window = 160 W x 60 s / 0.81^2 = 14.6 kJ sent; a unit beside costs 168.5 W x 120 s
+        # + 14.6 kJ = 34.9 kJ. The drone beside can send a full window: nothing is lost.
+        (0.9, 1.0, "beside"),
+        # Beside: 16 kJ - 10.1 kJ hover leaves less than a window's hover: it sends (almost)
+        # nothing. Near: 5 s of flight, 55 s window (1.2 kJ of the window lost) but 38.5 -
+        # 10.1 kJ lasts this unit only: 1.2 kJ lost per unit. Tower: 608 m = 30.4 s of flight,
+        # 7.4 kJ lost, but 321 kJ stays about 9 units: 0.8 kJ per unit. The tower's drone.
+        (0.05, 0.12, "tower"),
+        # Near with 193 - 10 kJ stays about 5 units: 1.2 / 5 = 0.23 kJ per unit. The near one.
+        (0.05, 0.6, "near"),
+    ],
+)
+def test_a_swap_loses_the_least_window_per_unit_of_the_stay(
+    soc_beside: float, soc_near: float, chosen: str
+) -> None:
+    assert _swap(soc_beside, soc_near) == chosen
 
 
 def test_outside_a_simulation_it_falls_back_to_the_named_rule() -> None:
