@@ -31,7 +31,7 @@ from benchmarks.run import (
 
 GOAL_STEPS_PER_S = 2000.0
 ALIVE = {"drone.battery_capacity_j": 300 * 321206.4}
-REFERENCE = "6710029"  # main before the env speed-ups (branch env-speed)
+REFERENCE = "c42f3fc"  # main before the env speed-ups (branch env-speed)
 WARM_STEPS = 540  # untimed steps of a process before its timed ones: 9 episodes of 60
 
 # ``python -c CHILD OVERRIDES FIRST WARM N``: the dispatch env (flat observation) on the paper
