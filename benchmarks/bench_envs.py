@@ -152,23 +152,23 @@ def run(settings: Settings) -> Section:
             first[0] >= GOAL_STEPS_PER_S,
         )
     )
-    _against_reference(section, settings)
     section.notes = [
         "one dispatch step is a whole unit time: stage 2 checked and applied, the next stage 1 "
         "solved, and 120 power-control slots; a power step is one slot",
         "×2 sync steps two envs in this process, ×2 async in two worker processes (2 cores)",
-        f"the rows above follow {WARM_STEPS} untimed dispatch steps of this process, so its "
+        f"the first five rows follow {WARM_STEPS} untimed dispatch steps of this process, so its "
         "power loop is compiled (a learning loop's steady state); the async workers are new "
         "processes and serve their first 50 000 slots (about 420 steps) in Python",
         "steps per CPU-s: per second of this process's CPU time, what an idle core would give; "
         "on a loaded machine it is the steadier figure (the load average is in the header)",
     ]
+    _against_reference(section, settings)  # its rows and notes after the above
     return section
 
 
 def _against_reference(section: Section, settings: Settings) -> None:
     """Rows of the dispatch env against main @ REFERENCE, fresh processes alternating."""
-    rounds, first, n = (3, 120, 240) if settings.quick else (6, 120, 600)
+    rounds, first, n = (3, 120, 240) if settings.quick else (8, 120, 600)
     warm = WARM_STEPS
     with reference_sources(REFERENCE) as sources:
         if isinstance(sources, str):
