@@ -1,15 +1,18 @@
-"""The ``reserve`` policies: serve only the weakest MBS drones, park the other charging drones.
+"""The ``reserve`` policies: serve the weakest MBS drones, park the other charging drones.
 
 The rule follows what the bound's relaxation does on the Fig. 6 grid (docs/bounds.md §10): it
-serves only the weakest MBS drones and parks every other charging drone on the tower (a parked
-drone draws nothing, an idle airborne one hovers at h). ``policy.reserve_spread_j`` is its one
+serves the weakest MBS drones by the drones best placed to stay with them, and parks every
+other charging drone on the tower (a parked drone draws nothing, an idle airborne one hovers at
+h; one that cannot park yet serves another MBS drone). ``policy.reserve_spread_j`` is its one
 parameter:
 
 - stage 2: the MBS drones within ``reserve_spread_j`` of the weakest one (energy above the drop
   level), weakest first, each get the eligible free charging drone that loses the least of the
   transfer window to flight per unit time it can then stay at the receive cap (drones beside
-  another of those MBS drones last); the airborne drones still idle serve the weakest MBS drone
-  each can reach; energies by the stage rule (``fill_energy``);
+  another of those MBS drones last); then each MBS drone still unserved, weakest first, takes
+  the nearest airborne drone still idle that can serve it (one drone per MBS drone: idle drones
+  beyond those rows keep hovering, and with ``fleet.mbs_plates`` > 1 each MBS drone uses one
+  plate); energies by the stage rule (``fill_energy``);
 - stage 1: airborne drones not beside one of those MBS drones fly to the nearest tower with a
   free plate, nearest first; the plates left go to parked drones, the emptiest first.
 
@@ -72,17 +75,17 @@ def stage2_answer(inst: Stage2Instance, ctx: PolicyContext, arrays: Stage2Arrays
     # costs a charging drone (hover over u^c and u^m, and that send), [n_mbs, n_chg].
     eta = inst.mbs_eta[:, None] * inst.charger_eta[None, :]
     per_plate_w = inst.mbs_max_rx_power_w / np.maximum(inst.mbs_plates, 1)
-    full = per_plate_w[:, None] * inst.phase_s / eta
-    unit_cost = inst.charger_hold_power_w[None, :] * (inst.phase_s + uc_s) + full
-    # units at the cap it can stay after this one: the swaps it saves later
-    after = (
+    full_send_j = per_plate_w[:, None] * inst.phase_s / eta
+    unit_cost_j = inst.charger_hold_power_w[None, :] * (inst.phase_s + uc_s) + full_send_j
+    # units at the cap it can stay after this one: the swaps it saves later, [n_mbs, n_chg]
+    spare_after_j = (
         inst.charger_energy_j[None, :]
         - inst.charger_reserve_j[None, :]
         - inst.travel_energy_j
         - inst.charger_hold_power_w[None, :] * (inst.phase_s - inst.travel_time_s + uc_s)
         - limit
     )
-    stint = 1.0 + np.maximum(after, 0.0) / unit_cost
+    stay_units = 1.0 + np.maximum(spare_after_j, 0.0) / unit_cost_j
     # a drone beside another of the weakest stays for it
     beside = inst.travel_time_s[weak] < 1e-9  # [n_weak, n_chg]
     n_beside = beside.sum(axis=0)  # [n_chg]
@@ -93,13 +96,15 @@ def stage2_answer(inst: Stage2Instance, ctx: PolicyContext, arrays: Stage2Arrays
             # the least transfer lost to flight (the window's unused part) per unit of the
             # stay: a drone beside r with a full window loses nothing; a full one from the
             # tower loses its flight once over a long stay, a nearly empty one soon again
-            loss = np.maximum(full[r, cand] - limit[r, cand], 0.0) / stint[r, cand]
-            taken = (n_beside - beside[k])[cand] > 0
-            best = np.lexsort((-stint[r, cand], loss, taken))[0]
+            lost_j = np.maximum(full_send_j[r, cand] - limit[r, cand], 0.0)  # [n_cand]
+            taken = (n_beside - beside[k])[cand] > 0  # [n_cand]
+            stay = stay_units[r, cand]
+            best = np.lexsort((-stay, lost_j / stay, taken))[0]
             answer[cand[best]] = r
-    # An airborne drone left idle hovers through the phase anyway: serving the weakest MBS
-    # drone it can reach costs the energy it sends and little more, and that energy is what
-    # the MBS drones draw later (parking takes a plate, so not every idle drone parks at once).
+    # An airborne drone left idle hovers through the phase anyway (with charger_idle = "land"
+    # stage 1 has landed it: none is left): serving costs the energy it sends and little more,
+    # and that energy is what the MBS drones draw later (parking takes a plate, so not every
+    # idle drone parks at once). Each unserved MBS drone, weakest first, takes the nearest.
     idle = ~landed & (answer < 0)  # [n_chg]
     if idle.any():
         margin = inst.mbs_energy_j - inst.mbs_reserve_j

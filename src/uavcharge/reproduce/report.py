@@ -720,8 +720,8 @@ def _bound_verdict(rows: list[dict[str, Any]]) -> str:
         if not below:
             return text + ".\n"
         return text + (
-            f"; not on every single seed: one falls below it at |M| = "
-            f"{', '.join(map(str, below))}.\n"
+            f"; not on every single seed: at |M| = {', '.join(map(str, below))} its lowest "
+            "seed is below it.\n"
         )
     return text + (
         f"**Not met** on the mean at {len(short)} of {len(best)} values of |M|: "
@@ -767,10 +767,11 @@ def _bound_section(res: dict[str, Any]) -> str:
         "less than `lookahead-s1` at 12 of 13 |M| when measured (docs/bounds.md §10) and is "
         "not rerun here. `reserve` (both stages, "
         f"`policy.reserve_spread_j` = {spread_kj:g} kJ; docs/policies.md) keeps charging drones "
-        "in reserve as the bound's relaxation does: stage 2 serves only the MBS drones within "
-        "the spread of the weakest one, each by the free drone that loses the least of the "
-        "transfer window to flight per unit time it can then stay; stage 1 parks the other "
-        "charging drones on the tower, and idle airborne drones serve instead of hovering. "
+        "in reserve as the bound's relaxation does: stage 2 serves the MBS drones within the "
+        "spread of the weakest one, each by the free drone that loses the least of the "
+        "transfer window to flight per unit time it can then stay, and each other MBS drone "
+        "the nearest idle airborne drone left, which would hover anyway; stage 1 parks the "
+        "other charging drones on the tower. "
         "The lower panel: the bound and the closed-form intake bound (the weakest MBS drone "
         "at the receive cap over every u^m), mean over the seeds. The bounds and these runs "
         f"took {m.get('bound_section_s', 0.0):.0f} s of the {m.get('all_runs_s', 0.0):.0f} s "
