@@ -198,3 +198,30 @@ def test_each_unserved_mbs_drone_takes_the_nearest_idle_airborne_drone() -> None
     answer = reserve_stage2(pb.instance, pb.context).assignment
     assert pb.rows.tolist() == [0, 1] and pb.cols.tolist() == [0, 1, 2]
     assert answer.tolist() == [0, -1, 1]  # beside -> weakest, far: idle, near -> the other
+
+
+def test_with_two_plates_the_weakest_takes_a_drone_on_each() -> None:
+    """The layout above with n_i^m = 2: the weakest (600, 375) keeps the drone beside it and
+    takes the nearer idle one (350 m against 400 m: less of the window lost to flight) on its
+    second plate; the other MBS drone takes the last idle drone on one of its two plates."""
+    sc = Scenario.preset("paper-coverage").with_overrides(
+        {
+            **BOTH,
+            "fleet.mbs_plates": 2,
+            "policy.reserve_spread_j": 0.0,
+            "layout.towers": [[0.0, 375.0]],
+            "layout.mbs": [[600.0, 375.0], [900.0, 375.0]],
+            "layout.mbs_soc": [0.5, 0.6],
+            "layout.chargers": [[600.0, 375.0], [1000.0, 375.0], [950.0, 375.0]],
+            "layout.charger_soc": [0.9, 0.9, 0.9],
+        }
+    )
+    sim = Simulation(sc, 0)
+    sim.advance(np.full(3, -1))
+    pb = sim.problem()
+    result = reserve_stage2(pb.instance, pb.context)
+    assert result.status == "heuristic"
+    assert result.assignment.tolist() == [0, 1, 0]
+    # each plate takes in its share of the receive cap: 80 W over the window, not 160 W
+    eta2 = 0.81 * 0.81
+    assert result.energy_j[0] * eta2 == pytest.approx(80.0 * 60.0, rel=1e-6)

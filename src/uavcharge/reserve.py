@@ -7,12 +7,11 @@ h; one that cannot park yet serves another MBS drone). ``policy.reserve_spread_j
 parameter:
 
 - stage 2: the MBS drones within ``reserve_spread_j`` of the weakest one (energy above the drop
-  level), weakest first, each get the eligible free charging drone that loses the least of the
-  transfer window to flight per unit time it can then stay at the receive cap (drones beside
-  another of those MBS drones last); then each MBS drone still unserved, weakest first, takes
-  the nearest airborne drone still idle that can serve it (one drone per MBS drone: idle drones
-  beyond those rows keep hovering, and with ``fleet.mbs_plates`` > 1 each MBS drone uses one
-  plate); energies by the stage rule (``fill_energy``);
+  level), weakest first, take on each plate the eligible free charging drone that loses the
+  least of the transfer window to flight per unit time it can then stay at the receive cap
+  (drones beside another of those MBS drones last); then each MBS drone with a plate still
+  free, weakest first, takes the nearest airborne drones still idle that can serve it (idle
+  drones beyond those plates keep hovering); energies by the stage rule (``fill_energy``);
 - stage 1: airborne drones not beside one of those MBS drones fly to the nearest tower with a
   free plate, nearest first; the plates left go to parked drones, the emptiest first.
 
@@ -89,10 +88,13 @@ def stage2_answer(inst: Stage2Instance, ctx: PolicyContext, arrays: Stage2Arrays
     # a drone beside another of the weakest stays for it
     beside = inst.travel_time_s[weak] < 1e-9  # [n_weak, n_chg]
     n_beside = beside.sum(axis=0)  # [n_chg]
-    # one drone per MBS drone, weakest first: a loop over the few served rows, not the fleet
+    # a drone on every plate of each of them, weakest first: a loop over the few served rows
+    # and their plates, not the fleet
     for k, r in enumerate(weak):
-        cand = np.flatnonzero(ok[r] & (answer < 0))
-        if cand.size:
+        for _ in range(int(inst.mbs_plates[r])):
+            cand = np.flatnonzero(ok[r] & (answer < 0))
+            if not cand.size:
+                break
             # the least transfer lost to flight (the window's unused part) per unit of the
             # stay: a drone beside r with a full window loses nothing; a full one from the
             # tower loses its flight once over a long stay, a nearly empty one soon again
@@ -108,13 +110,12 @@ def stage2_answer(inst: Stage2Instance, ctx: PolicyContext, arrays: Stage2Arrays
     idle = ~landed & (answer < 0)  # [n_chg]
     if idle.any():
         margin = inst.mbs_energy_j - inst.mbs_reserve_j
-        open_rows = np.ones(margin.size, dtype=bool)
-        open_rows[answer[answer >= 0]] = False
+        plates_left = inst.mbs_plates - np.bincount(answer[answer >= 0], minlength=margin.size)
         rows, chargers = greedy_b_matching(
             -inst.travel_time_s,
-            ok & open_rows[:, None] & idle[None, :],
+            ok & (plates_left > 0)[:, None] & idle[None, :],
             np.argsort(margin, kind="stable"),
-            np.ones(margin.size, np.int64),
+            np.maximum(plates_left, 0),
             idle.astype(np.int64),
         )
         answer[chargers] = rows
