@@ -10,7 +10,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from uavcharge.engine import Simulation
+from uavcharge.engine import Problem, Simulation
 from uavcharge.matching import verify_stage1, verify_stage2
 from uavcharge.policies import get_policy
 from uavcharge.reserve import reserve_stage1, reserve_stage2
@@ -177,37 +177,14 @@ def test_reserve_spread_out_of_range_is_a_one_line_error(value: float) -> None:
     assert "policy.reserve_spread_j" in text and "\n" not in text
 
 
-def test_each_unserved_mbs_drone_takes_the_nearest_idle_airborne_drone() -> None:
-    """Zero spread, two MBS drones: the weakest (600, 375) is served by the drone beside it;
-    the other (900, 375) takes the nearer of the two idle airborne drones (50 m against
-    100 m away), and the farther one, with no MBS drone left unserved, stays idle."""
+def _two_mbs_drones(plates: int) -> Problem:
+    """The stage-2 problem after an empty stage 1 (all three drones hover 60 s) at zero
+    spread: MBS drones at (600, 375) and (900, 375), the first the weakest; charging drones
+    beside it, 100 m and 50 m from the other."""
     sc = Scenario.preset("paper-coverage").with_overrides(
         {
             **BOTH,
-            "policy.reserve_spread_j": 0.0,
-            "layout.towers": [[0.0, 375.0]],
-            "layout.mbs": [[600.0, 375.0], [900.0, 375.0]],
-            "layout.mbs_soc": [0.5, 0.6],
-            "layout.chargers": [[600.0, 375.0], [1000.0, 375.0], [950.0, 375.0]],
-            "layout.charger_soc": [0.9, 0.9, 0.9],
-        }
-    )
-    sim = Simulation(sc, 0)
-    sim.advance(np.full(3, -1))  # no drone to the tower: all three hover 60 s
-    pb = sim.problem()
-    answer = reserve_stage2(pb.instance, pb.context).assignment
-    assert pb.rows.tolist() == [0, 1] and pb.cols.tolist() == [0, 1, 2]
-    assert answer.tolist() == [0, -1, 1]  # beside -> weakest, far: idle, near -> the other
-
-
-def test_with_two_plates_the_weakest_takes_a_drone_on_each() -> None:
-    """The layout above with n_i^m = 2: the weakest (600, 375) keeps the drone beside it and
-    takes the nearer idle one (350 m against 400 m: less of the window lost to flight) on its
-    second plate; the other MBS drone takes the last idle drone on one of its two plates."""
-    sc = Scenario.preset("paper-coverage").with_overrides(
-        {
-            **BOTH,
-            "fleet.mbs_plates": 2,
+            "fleet.mbs_plates": plates,
             "policy.reserve_spread_j": 0.0,
             "layout.towers": [[0.0, 375.0]],
             "layout.mbs": [[600.0, 375.0], [900.0, 375.0]],
@@ -218,7 +195,24 @@ def test_with_two_plates_the_weakest_takes_a_drone_on_each() -> None:
     )
     sim = Simulation(sc, 0)
     sim.advance(np.full(3, -1))
-    pb = sim.problem()
+    return sim.problem()
+
+
+def test_each_unserved_mbs_drone_takes_the_nearest_idle_airborne_drone() -> None:
+    """Zero spread, two MBS drones: the weakest (600, 375) is served by the drone beside it;
+    the other (900, 375) takes the nearer of the two idle airborne drones (50 m against
+    100 m away), and the farther one, with no MBS drone left unserved, stays idle."""
+    pb = _two_mbs_drones(1)
+    answer = reserve_stage2(pb.instance, pb.context).assignment
+    assert pb.rows.tolist() == [0, 1] and pb.cols.tolist() == [0, 1, 2]
+    assert answer.tolist() == [0, -1, 1]  # beside -> weakest, far: idle, near -> the other
+
+
+def test_with_two_plates_the_weakest_takes_a_drone_on_each() -> None:
+    """The layout above with n_i^m = 2: the weakest (600, 375) keeps the drone beside it and
+    takes the nearer idle one (350 m against 400 m: less of the window lost to flight) on its
+    second plate; the other MBS drone takes the last idle drone on one of its two plates."""
+    pb = _two_mbs_drones(2)
     result = reserve_stage2(pb.instance, pb.context)
     assert result.status == "heuristic"
     assert result.assignment.tolist() == [0, 1, 0]
