@@ -713,6 +713,8 @@ def _bound_verdict(rows: list[dict[str, Any]]) -> str:
         f"({LABELS.get(low['policy'], low['policy'])}, |M| = {low['n_mbs']}, seed "
         f"{low['min_seed']}). "
     )
+    if seeds < 10:  # a t-interval over so few seeds says little: point at the larger study
+        text += "(docs/bounds.md §10 runs the grid on 10 seeds.) "
     short = [r for r in best.values() if r["pct"] < TARGET_PCT]
     if not short:
         text += f"**Met** on the mean: ≥ {TARGET_PCT:g} % of the bound at every |M|"
