@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from uavcharge.engine import Problem, Simulation
 from uavcharge.matching import verify_stage1, verify_stage2
 from uavcharge.policies import get_policy
-from uavcharge.reserve import reserve_stage1, reserve_stage2
+from uavcharge.reserve import reserve_stage1, reserve_stage2, spread_j
 from uavcharge.scenario import Scenario, ScenarioError
 
 BOTH = {"policy.stage1": "reserve", "policy.stage2": "reserve"}
@@ -31,7 +31,7 @@ def small_scenarios(draw: st.DrawFn) -> Scenario:
         "drone.drop_soc": draw(st.sampled_from([0.0, 0.1])),
         "drone.battery_capacity_j": draw(st.floats(5e3, 4e4)),
         "policy.keep_return_energy": draw(st.booleans()),
-        "policy.reserve_spread_j": draw(st.sampled_from([0.0, 2e3, 1e4, 1e9])),
+        "policy.reserve_spread_s": draw(st.sampled_from([0.0, 12.5, 62.5, 1e7])),
         "timing.charge_phase_s": 20.0,
         "timing.mbs_phase_s": draw(st.sampled_from([20.0, 40.0])),
         "timing.horizon_s": 400.0,
@@ -63,13 +63,13 @@ def test_every_answer_is_a_decision_the_engine_accepts(sc: Scenario, seed: int) 
         sim.advance(p.decision(res))  # PolicyError if the engine refused it
 
 
-def _paper(n_mbs: int, n_chg: int, spread_j: float) -> Scenario:
+def _paper(n_mbs: int, n_chg: int, spread_s: float) -> Scenario:
     return Scenario.preset("paper-coverage").with_overrides(
         {
             "fleet.n_mbs": n_mbs,
             "fleet.n_chargers": n_chg,
             "timing.horizon_s": 600.0,
-            "policy.reserve_spread_j": spread_j,
+            "policy.reserve_spread_s": spread_s,
         }
     )
 
@@ -166,15 +166,15 @@ def test_it_is_registered_by_name_for_both_stages() -> None:
     for kind in ("stage1", "stage2"):
         spec = get_policy(kind, "reserve")
         assert spec.builtin and spec.doc.startswith("Charging drones in reserve")
-    assert "reserve_spread_j" in get_policy("stage2", "reserve").doc
+    assert "reserve_spread_s" in get_policy("stage2", "reserve").doc
 
 
-@pytest.mark.parametrize("value", [-1.0, 2e9, float("nan")])
+@pytest.mark.parametrize("value", [-1.0, 2e7, float("nan")])
 def test_reserve_spread_out_of_range_is_a_one_line_error(value: float) -> None:
     with pytest.raises(ScenarioError) as err:
-        Scenario.preset("paper").with_overrides({"policy.reserve_spread_j": value})
+        Scenario.preset("paper").with_overrides({"policy.reserve_spread_s": value})
     text = str(err.value)
-    assert "policy.reserve_spread_j" in text and "\n" not in text
+    assert "policy.reserve_spread_s" in text and "\n" not in text
 
 
 def _two_mbs_drones(plates: int) -> Problem:
@@ -185,7 +185,7 @@ def _two_mbs_drones(plates: int) -> Problem:
         {
             **BOTH,
             "fleet.mbs_plates": plates,
-            "policy.reserve_spread_j": 0.0,
+            "policy.reserve_spread_s": 0.0,
             "layout.towers": [[0.0, 375.0]],
             "layout.mbs": [[600.0, 375.0], [900.0, 375.0]],
             "layout.mbs_soc": [0.5, 0.6],
@@ -219,3 +219,14 @@ def test_with_two_plates_the_weakest_takes_a_drone_on_each() -> None:
     # each plate takes in its share of the receive cap: 80 W over the window, not 160 W
     eta2 = 0.81 * 0.81
     assert result.energy_j[0] * eta2 == pytest.approx(80.0 * 60.0, rel=1e-6)
+
+
+def test_the_spread_is_the_receive_cap_over_the_spread_time() -> None:
+    """187.5 s at Table I's 160 W is 30 kJ; the large airframe's 548 W makes it 102.75 kJ, so
+    the rule keeps its meaning (about three u^m of intake) on a battery six times larger."""
+    assert spread_j(Scenario.preset("paper")) == pytest.approx(187.5 * 160.0) == 30e3
+    assert spread_j(Scenario.preset("large-airframe")) == pytest.approx(187.5 * 548.0)
+    mbs_only = Scenario.preset("paper").with_overrides(
+        {"mbs_drone.max_charge_power_w": 80.0, "policy.reserve_spread_s": 10.0}
+    )
+    assert spread_j(mbs_only) == pytest.approx(800.0)  # the MBS drones' cap, not the chargers'

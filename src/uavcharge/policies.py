@@ -112,8 +112,8 @@ def _reserve(kind: Kind) -> AnyPolicy:
     what = (
         "park every airborne drone not beside one of the weakest MBS drones"
         if kind == "stage1"
-        else "serve the MBS drones within policy.reserve_spread_j of the weakest, then the "
-        "others by the idle airborne drones"
+        else "serve the MBS drones within policy.reserve_spread_s of intake of the weakest, "
+        "then the others by the idle airborne drones"
     )
     return _lazy("reserve", kind, f"Charging drones in reserve: {what}.")
 

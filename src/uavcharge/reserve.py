@@ -3,10 +3,11 @@
 The rule follows what the bound's relaxation does on the Fig. 6 grid (docs/bounds.md §10): it
 serves the weakest MBS drones by the drones best placed to stay with them, and parks every
 other charging drone on the tower (a parked drone draws nothing, an idle airborne one hovers at
-h; one that cannot park yet serves another MBS drone). ``policy.reserve_spread_j`` is its one
-parameter:
+h; one that cannot park yet serves another MBS drone). ``policy.reserve_spread_s`` is its one
+parameter, a time so that it scales with the airframe: the spread in energy is what the MBS
+drones' receive cap takes in over it (187.5 s: 30 kJ at Table I's 160 W).
 
-- stage 2: the MBS drones within ``reserve_spread_j`` of the weakest one (energy above the drop
+- stage 2: the MBS drones within that spread of the weakest one (energy above the drop
   level), weakest first, take on each plate the eligible free charging drone that loses the
   least of the transfer window to flight per unit time it can then stay at the receive cap
   (drones beside another of those MBS drones last); then each MBS drone with a plate still
@@ -42,7 +43,7 @@ from uavcharge.matching.verify import Stage1Arrays, Stage2Arrays
 from uavcharge.scenario import Scenario
 from uavcharge.state import State
 
-__all__ = ["FALLBACK", "reserve_stage1", "reserve_stage2", "weakest"]
+__all__ = ["FALLBACK", "reserve_stage1", "reserve_stage2", "spread_j", "weakest"]
 
 FALLBACK = {"stage1": "proposed", "stage2": "max-lifetime"}
 
@@ -62,14 +63,19 @@ def _context(ctx: PolicyContext) -> tuple[State, IntArray, Scenario]:
     return state, cols, sc
 
 
+def spread_j(sc: Scenario) -> float:
+    """The spread in energy: the MBS drones' receive cap over ``policy.reserve_spread_s``."""
+    return sc.policy.reserve_spread_s * sc.airframe("mbs").max_charge_power_w
+
+
 def stage2_answer(inst: Stage2Instance, ctx: PolicyContext, arrays: Stage2Arrays) -> IntArray:
     """[n_chg] the MBS drone (instance row) each charging drone serves, -1 for none."""
     state, cols, sc = _context(ctx)
-    spread_j, uc_s = sc.policy.reserve_spread_j, sc.timing.charge_phase_s
+    uc_s = sc.timing.charge_phase_s
     ok, limit = arrays.limits  # [n_mbs, n_chg]
     landed = state.charger_landed[cols]  # [n_chg]
     answer = np.full(cols.size, -1, dtype=np.int64)
-    weak = weakest(inst.mbs_energy_j, inst.mbs_reserve_j, spread_j)
+    weak = weakest(inst.mbs_energy_j, inst.mbs_reserve_j, spread_j(sc))
     # What a full window sends (the receive cap over u^m) and what a unit beside an MBS drone
     # costs a charging drone (hover over u^c and u^m, and that send), [n_mbs, n_chg].
     eta = inst.mbs_eta[:, None] * inst.charger_eta[None, :]
@@ -125,11 +131,10 @@ def stage2_answer(inst: Stage2Instance, ctx: PolicyContext, arrays: Stage2Arrays
 def stage1_answer(inst: Stage1Instance, ctx: PolicyContext, arrays: Stage1Arrays) -> IntArray:
     """[n_chg] the tower (instance row) each charging drone charges at, -1 for none."""
     state, cols, sc = _context(ctx)
-    spread_j = sc.policy.reserve_spread_j
     up = state.mbs_alive  # [n_mbs]
     # the MBS drones share one drop level: ranking raw energies is ranking margins
     energy = state.mbs_energy_j[up]
-    weak = state.mbs_pos_m[up][weakest(energy, np.zeros_like(energy), spread_j)]  # [n_weak, 3]
+    weak = state.mbs_pos_m[up][weakest(energy, np.zeros_like(energy), spread_j(sc))]  # [n_weak, 3]
     landed = state.charger_landed[cols]  # [n_chg]
     pos = state.charger_pos_m[cols]  # [n_chg, 3]
     near = np.linalg.norm(pos[:, None, :] - weak[None, :, :], axis=2) < 1e-6  # [n_chg, n_weak]
@@ -152,8 +157,8 @@ def stage1_answer(inst: Stage1Instance, ctx: PolicyContext, arrays: Stage1Arrays
 
 
 def reserve_stage2(inst: Stage2Instance, ctx: PolicyContext) -> MatchResult:
-    """Serve the MBS drones within policy.reserve_spread_j of the weakest; max-lifetime if it
-    fails."""
+    """Serve the MBS drones within the spread (policy.reserve_spread_s) of the weakest;
+    max-lifetime if it fails."""
 
     def solve(deadline: float, arrays: Stage2Arrays) -> Solution:
         return Solution(stage2_answer(inst, ctx, arrays), "heuristic")

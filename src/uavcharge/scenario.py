@@ -388,13 +388,13 @@ class PolicyConfig(_Section):
     lookahead_units: int = _count(
         4, 1, 100, "Unit times the lookahead policy plans ahead (docs/policies.md)."
     )
-    reserve_spread_j: float = _real(
-        30e3,
+    reserve_spread_s: float = _real(
+        187.5,
         0.0,
-        1e9,
-        "J",
-        "The reserve policy serves the MBS drones within this energy of the weakest "
-        "(docs/policies.md).",
+        1e7,
+        "s",
+        "The reserve policy serves the MBS drones whose energy is within what the receive "
+        "cap takes in over this time of the weakest's (docs/policies.md).",
     )
 
 

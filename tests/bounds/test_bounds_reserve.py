@@ -18,12 +18,12 @@ CASES = [(n, sc) for n, sc in tiny_cases() if n in ("2 MBS, 1 chg, table-i", "2 
 @pytest.mark.parametrize(("name", "sc"), CASES, ids=[n for n, _ in CASES])
 def test_the_schedule_stays_below_the_optimum_and_the_bound(name: str, sc: Scenario) -> None:
     opt = exhaustive_optimum(sc, 0)
-    run, _ = reserve_best(sc.with_overrides({"policy.power": "min-pa"}), 0, (0.0, 2e3, 20e3))
+    run, _ = reserve_best(sc.with_overrides({"policy.power": "min-pa"}), 0, (0.0, 12.5, 125.0))
     cov = run.coverage_time_s
     assert 0.0 < cov <= opt.coverage_time_s <= coverage_bound(sc, 0).bound_s
     # the registered policies' whole run, at the default spread, ends no later either
-    spread_j = sc.policy.reserve_spread_j
-    assert simulate(reserve_scenario(sc, spread_j), 0).coverage_time_s <= opt.coverage_time_s
+    spread_s = sc.policy.reserve_spread_s
+    assert simulate(reserve_scenario(sc, spread_s), 0).coverage_time_s <= opt.coverage_time_s
 
 
 def _paper(n_mbs: int, n_chg: int) -> Scenario:
@@ -34,20 +34,20 @@ def _paper(n_mbs: int, n_chg: int) -> Scenario:
 
 def test_a_run_is_the_engine_s_and_ends_at_the_first_drop() -> None:
     sc = _paper(3, 3).with_overrides({"policy.power": "min-pa", "timing.horizon_s": 3600.0})
-    r = reserve_run(sc, 0, 30e3)
+    r = reserve_run(sc, 0, 187.5)
     drops = [e.time_s for e in r.events if e.kind == "mbs"]
     assert r.coverage_time_s == min(drops) <= coverage_bound(sc, 0, tol_s=1.0).bound_s
     # the same decisions as the policies' run to the horizon: the same first drop
-    assert simulate(reserve_scenario(sc, 30e3), 0).coverage_time_s == r.coverage_time_s
+    assert simulate(reserve_scenario(sc, 187.5), 0).coverage_time_s == r.coverage_time_s
 
 
 @pytest.mark.parametrize(
     ("args", "message"),
     [
         (["--m", "3,x"], "--m takes integers"),
-        (["--spreads", "1e3,-5"], "--spreads: policy.reserve_spread_j=-5.0"),
-        (["--spreads", "nan"], "--spreads: policy.reserve_spread_j=nan"),
-        (["--spreads", "2e9"], "(allowed: [0, 1e+09])"),
+        (["--spreads", "60,-5"], "--spreads: policy.reserve_spread_s=-5.0"),
+        (["--spreads", "nan"], "--spreads: policy.reserve_spread_s=nan"),
+        (["--spreads", "2e7"], "(allowed: [0, 1e+07])"),
         (["--m", "0"], "--m values and --seeds must be >= 1"),
         (["--seeds", "0"], "--m values and --seeds must be >= 1"),
     ],
@@ -65,11 +65,11 @@ def test_the_study_refuses_bad_lists_in_one_line(
 def test_the_study_counts_the_fallbacks_of_each_run(monkeypatch: pytest.MonkeyPatch) -> None:
     """A stage-2 rule that fails falls back in each of the 5 unit times of a 600 s run (no
     drop in it); the study's row counts those, and none of the rule's own."""
-    row = study.reserve([1], [0], 600.0, spreads_j=(30e3,)).iloc[0]
+    row = study.reserve([1], [0], 600.0, spreads_s=(187.5,)).iloc[0]
     assert row["fallbacks"] == 0 and row["reserve_units"] == 5.0
 
     def broken(*args: object) -> None:
         raise RuntimeError("broken rule")
 
     monkeypatch.setattr("uavcharge.reserve.stage2_answer", broken)
-    assert study.reserve([1], [0], 600.0, spreads_j=(30e3,)).iloc[0]["fallbacks"] == 5
+    assert study.reserve([1], [0], 600.0, spreads_s=(187.5,)).iloc[0]["fallbacks"] == 5

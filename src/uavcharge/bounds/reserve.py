@@ -18,21 +18,21 @@ from uavcharge.scenario import Scenario
 __all__ = ["reserve_best", "reserve_run", "reserve_scenario"]
 
 
-def reserve_scenario(scenario: Scenario, spread_j: float) -> Scenario:
-    """``scenario`` with the reserve policy on both stages at ``spread_j``."""
+def reserve_scenario(scenario: Scenario, spread_s: float) -> Scenario:
+    """``scenario`` with the reserve policy on both stages at ``spread_s``."""
     return scenario.with_overrides(
         {
             "policy.stage1": "reserve",
             "policy.stage2": "reserve",
-            "policy.reserve_spread_j": spread_j,
+            "policy.reserve_spread_s": spread_s,
         }
     )
 
 
-def reserve_run(scenario: Scenario, seed: int, spread_j: float) -> Result:
+def reserve_run(scenario: Scenario, seed: int, spread_s: float) -> Result:
     """The reserve policies' run until the first MBS drop (the unit time of the drop is
     finished, which changes nothing before it)."""
-    sim = Simulation(reserve_scenario(scenario, spread_j), seed)
+    sim = Simulation(reserve_scenario(scenario, spread_s), seed)
     while not sim.done and sim.state.mbs_alive.all():
         sim.advance()
     if not sim.done and sim.pending == "stage2":
@@ -40,9 +40,9 @@ def reserve_run(scenario: Scenario, seed: int, spread_j: float) -> Result:
     return sim.result()
 
 
-def reserve_best(scenario: Scenario, seed: int, spreads_j: Iterable[float]) -> tuple[Result, float]:
-    """The run with the longest coverage-time over ``spreads_j`` and the spread that reached
+def reserve_best(scenario: Scenario, seed: int, spreads_s: Iterable[float]) -> tuple[Result, float]:
+    """The run with the longest coverage-time over ``spreads_s`` and the spread that reached
     it (of equal ones, the first)."""
-    runs = {s: reserve_run(scenario, seed, s) for s in spreads_j}
+    runs = {s: reserve_run(scenario, seed, s) for s in spreads_s}
     best = max(runs, key=lambda s: runs[s].coverage_time_s)
     return runs[best], best

@@ -29,7 +29,7 @@ from uavcharge.scenario import Scenario, ScenarioError
 
 __all__ = [
     "POLICY_GRID",
-    "RESERVE_SPREADS_J",
+    "RESERVE_SPREADS_S",
     "best_policy",
     "fig6",
     "policy_coverage",
@@ -48,8 +48,9 @@ POLICY_GRID: tuple[tuple[str, str, str], ...] = tuple(
     )
 )
 
-# The reserve schedule's spreads (bounds.reserve): a few unit draws of an MBS drone (21 kJ).
-RESERVE_SPREADS_J = (10e3, 20e3, 30e3, 40e3, 50e3, 60e3)
+# The reserve schedule's spreads (bounds.reserve, policy.reserve_spread_s): 10-60 kJ at Table
+# I's 160 W receive cap, one to six u^m of intake.
+RESERVE_SPREADS_S = (62.5, 125.0, 187.5, 250.0, 312.5, 375.0)
 
 # Tiny scenarios: short phases, small batteries and a small map, so that the first drop comes
 # after a few unit times and every decision tree stays small.
@@ -181,9 +182,9 @@ def reserve(
     seeds: Iterable[int],
     horizon_s: float,
     out_csv: Path | None = None,
-    spreads_j: Iterable[float] = RESERVE_SPREADS_J,
+    spreads_s: Iterable[float] = RESERVE_SPREADS_S,
 ) -> pd.DataFrame:
-    """Bound and the reserve schedule (best over ``spreads_j``, min PA) on the Fig. 6 grid,
+    """Bound and the reserve schedule (best over ``spreads_s``, min PA) on the Fig. 6 grid,
     one row per (|M|, seed), with the number of that run's decisions that fell back; rows are
     appended to ``out_csv`` as they come."""
     base = Scenario.preset("paper-coverage").with_overrides(
@@ -193,14 +194,14 @@ def reserve(
     for m, seed in itertools.product(m_values, seeds):
         sc = base.with_overrides({"fleet.n_mbs": m})
         b = coverage_bound(sc, seed, tol_s=1.0)
-        run, spread = reserve_best(sc, seed, spreads_j)
+        run, spread = reserve_best(sc, seed, spreads_s)
         cov = run.coverage_time_s
         row = {
             "n_mbs": m,
             "seed": seed,
             "bound_units": b.bound_s / sc.unit_time_s,
             "reserve_units": cov / sc.unit_time_s,
-            "reserve_spread_kj": spread / 1e3,
+            "reserve_spread_s": spread,
             "reserve_pct_of_bound": 100.0 * cov / b.bound_s,
             # decisions of that run that fell back to the named built-in rule
             "fallbacks": [*run.stage1_status, *run.stage2_status].count("fallback"),
@@ -222,7 +223,7 @@ def main(argv: list[str] | None = None) -> None:
         "--spreads",
         type=str,
         default=None,
-        help="reserve: comma-separated spreads in J (default: RESERVE_SPREADS_J, best of them)",
+        help="reserve: comma-separated spreads in s (default: RESERVE_SPREADS_S, best of them)",
     )
     args = parser.parse_args(argv)
     try:
@@ -246,7 +247,7 @@ def main(argv: list[str] | None = None) -> None:
     else:
         seeds = range(args.seeds or 20)
         frame = reserve(
-            m_values, seeds, FIG6_HORIZON_S, args.out / "reserve.csv", spreads or RESERVE_SPREADS_J
+            m_values, seeds, FIG6_HORIZON_S, args.out / "reserve.csv", spreads or RESERVE_SPREADS_S
         )
     print(frame.to_string(index=False))
 

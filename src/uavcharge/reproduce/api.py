@@ -100,6 +100,7 @@ def reproduce(
     from uavcharge.reproduce.figures import write_figures
     from uavcharge.reproduce.report import results_dict, write_report, write_results
     from uavcharge.reproduce.tables import BOUND_EXPERIMENTS, build_tables, energy_budget
+    from uavcharge.reserve import spread_j
     from uavcharge.scenario import Scenario
 
     seeds = (QUICK_SEEDS if quick else DEFAULT_SEEDS) if seeds is None else seeds
@@ -159,7 +160,8 @@ def reproduce(
         "fig6_m": list(FIG6_M_QUICK if quick else FIG6_M),
         "fig6_n_chargers": Scenario.preset("paper-coverage").fleet.n_chargers,
         "fig6_horizon_min": (QUICK_HORIZON_S if quick else FIG6_HORIZON_S) / 60.0,
-        "reserve_spread_j": Scenario.preset("paper-coverage").policy.reserve_spread_j,
+        "reserve_spread_s": Scenario.preset("paper-coverage").policy.reserve_spread_s,
+        "reserve_spread_j": spread_j(Scenario.preset("paper-coverage")),
         "sensitivity_seeds": min(seeds, SENSITIVITY_SEEDS),
         "reading_seeds": min(seeds, READING_SEEDS),
         "readings_fig6_m": list(READINGS_FIG6_M),

@@ -746,6 +746,7 @@ def _bound_section(res: dict[str, Any]) -> str:
     seeds = max(r["n_seeds"] for r in rows)
     solve = res["decision_times"]
     horizon = next((f"{r['lookahead_units']:g}" for r in solve if r["lookahead_units"]), "?")
+    spread_s = m.get("reserve_spread_s", math.nan)
     spread_kj = m.get("reserve_spread_j", math.nan) / 1e3
     share = m.get("bound_section_s", 0.0) / max(m.get("all_runs_s", 0.0), 1e-9)
     pooled = {(r["policy"], r["vs"]): r for r in res["section_vs"] if r["n_mbs"] == 0}
@@ -768,7 +769,8 @@ def _bound_section(res: dict[str, Any]) -> str:
         'Both stages planned (`policy.stage1 = policy.stage2 = "lookahead"`) reached '
         "less than `lookahead-s1` at 12 of 13 |M| when measured (docs/bounds.md §10) and is "
         "not rerun here. `reserve` (both stages, "
-        f"`policy.reserve_spread_j` = {spread_kj:g} kJ; docs/policies.md) keeps charging drones "
+        f"`policy.reserve_spread_s` = {spread_s:g} s, {spread_kj:g} kJ at the 160 W receive cap; "
+        "docs/policies.md) keeps charging drones "
         "in reserve as the bound's relaxation does: stage 2 serves the MBS drones within the "
         "spread of the weakest one, each by the free drone that loses the least of the "
         "transfer window to flight per unit time it can then stay, and each other MBS drone "
