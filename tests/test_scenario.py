@@ -594,3 +594,27 @@ def test_a_kinds_section_describes_a_field_as_the_shared_one() -> None:
             field = name.split(".", 1)[1]
             shared = leaves[field if field.startswith("propulsion.") else f"drone.{field}"]
             assert (prop["description"], prop["unit"]) == (shared["description"], shared["unit"])
+
+
+def test_a_file_with_the_old_reserve_spread_in_joules_still_loads(tmp_path: Path) -> None:
+    """Resolved scenario.toml files written before policy.reserve_spread_s carry
+    policy.reserve_spread_j: it is read as the time the MBS drones' receive cap needs for it."""
+    text = (
+        Scenario.preset("paper")
+        .to_toml()
+        .replace("reserve_spread_s = 187.5", "reserve_spread_j = 50000.0")
+    )
+    assert "reserve_spread_j = 50000.0" in text
+    old = tmp_path / "scenario.toml"
+    old.write_text(text)
+    assert Scenario.from_toml(old).policy.reserve_spread_s == 50e3 / 160.0
+    # on a preset with its own airframe, over that airframe's cap
+    over = tmp_path / "over.toml"
+    over.write_text('preset = "large-airframe"\n[policy]\nreserve_spread_j = 54800.0\n')
+    assert Scenario.from_toml(over).policy.reserve_spread_s == pytest.approx(100.0)
+    # both keys: the old one is an unknown field, in one line
+    both = tmp_path / "both.toml"
+    both.write_text("[policy]\nreserve_spread_s = 10.0\nreserve_spread_j = 5.0\n")
+    with pytest.raises(ScenarioError, match="reserve_spread_j") as err:
+        Scenario.from_toml(both)
+    assert "\n" not in str(err.value)

@@ -708,6 +708,7 @@ class Scenario(_Section):
         data = read_toml(path, "scenario file")
         base = data.pop("preset", None)
         folder = Path(path).parent
+        data = _spread_in_seconds(data, base)
         if base is not None:
             return cls.preset(base).with_overrides(data, base_dir=folder)
         return cls.build(data, base_dir=folder)
@@ -912,6 +913,35 @@ def _bytes(n: float) -> str:
         if n >= scale:
             return f"{n / scale:.3g} {unit}"
     return f"{n:.0f} B"
+
+
+def _spread_in_seconds(data: dict[str, Any], base: Any) -> dict[str, Any]:
+    """A file written before ``policy.reserve_spread_s`` (every resolved ``scenario.toml`` of
+    that time) gives the reserve spread in J as ``policy.reserve_spread_j``: read it as the time
+    the MBS drones' receive cap takes to deliver it, so such run folders still load. Anything
+    else about the key (not a number, both keys given) is left to the field checks."""
+    policy = data.get("policy")
+    if not isinstance(policy, dict) or "reserve_spread_s" in policy:
+        return data
+    spread_j = policy.get("reserve_spread_j")
+    if not isinstance(spread_j, int | float) or isinstance(spread_j, bool):
+        return data
+    shared, own = (data.get(k) for k in ("drone", "mbs_drone"))
+    cap_w = next(
+        (
+            d["max_charge_power_w"]
+            for d in (own, shared)
+            if isinstance(d, dict) and d.get("max_charge_power_w") is not None
+        ),
+        None,
+    )
+    if cap_w is None:
+        start = Scenario.preset(base) if isinstance(base, str) and base in PRESETS else Scenario()
+        cap_w = start.airframe("mbs").max_charge_power_w
+    if not isinstance(cap_w, int | float) or isinstance(cap_w, bool) or cap_w <= 0:
+        return data
+    rest = {k: v for k, v in policy.items() if k != "reserve_spread_j"}
+    return {**data, "policy": {**rest, "reserve_spread_s": spread_j / cap_w}}
 
 
 def _merge(node: dict[str, Any], overrides: Mapping[str, Any], prefix: str) -> None:
