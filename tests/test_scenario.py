@@ -618,3 +618,11 @@ def test_a_file_with_the_old_reserve_spread_in_joules_still_loads(tmp_path: Path
     with pytest.raises(ScenarioError, match="reserve_spread_j") as err:
         Scenario.from_toml(both)
     assert "\n" not in str(err.value)
+
+
+def test_the_old_reserve_spread_key_in_an_override_names_its_successor() -> None:
+    with pytest.raises(ScenarioError) as err:
+        Scenario.preset("paper").with_overrides({"policy.reserve_spread_j": 5.0})
+    text = str(err.value)
+    assert "unknown field 'reserve_spread_j'" in text and "policy.reserve_spread_s" in text
+    assert "\n" not in text

@@ -944,6 +944,14 @@ def _spread_in_seconds(data: dict[str, Any], base: Any) -> dict[str, Any]:
     return {**data, "policy": {**rest, "reserve_spread_s": spread_j / cap_w}}
 
 
+# Fields that were renamed: what to set instead (files with the old key still load where
+# the old value has one reading in the new field, as _spread_in_seconds does).
+_RENAMED = {
+    "policy.reserve_spread_j": "; it is now policy.reserve_spread_s, a time: the spread is "
+    "the MBS drones' receive cap over it (187.5 s = 30 kJ at 160 W)",
+}
+
+
 def _merge(node: dict[str, Any], overrides: Mapping[str, Any], prefix: str) -> None:
     """Write ``overrides`` into the nested ``node`` in place; an unknown key raises."""
     for key, value in overrides.items():
@@ -958,7 +966,8 @@ def _merge(node: dict[str, Any], overrides: Mapping[str, Any], prefix: str) -> N
                 raise ScenarioError(f"{prefix}{key}: {path}{part} is a value, not a section")
             target, path = target[part], f"{path}{part}."
         if leaf not in target:
-            raise ScenarioError(f"{prefix}{key}: unknown field {leaf!r}")
+            renamed = _RENAMED.get(f"{path}{leaf}", "")
+            raise ScenarioError(f"{prefix}{key}: unknown field {leaf!r}{renamed}")
         if isinstance(value, Mapping) and isinstance(target[leaf], dict):
             _merge(target[leaf], value, f"{path}{leaf}.")  # an empty table changes nothing
         else:
