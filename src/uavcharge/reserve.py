@@ -48,11 +48,11 @@ __all__ = ["FALLBACK", "reserve_stage1", "reserve_stage2", "spread_j", "weakest"
 FALLBACK = {"stage1": "proposed", "stage2": "max-lifetime"}
 
 
-def weakest(energy_j: FloatArray, reserve_j: FloatArray, spread_j: float) -> IntArray:
-    """[n] indices of the MBS drones within ``spread_j`` of the weakest, weakest first."""
-    margin = energy_j - reserve_j
-    order = np.argsort(margin, kind="stable")
-    return order[margin[order] <= margin[order[0]] + spread_j] if margin.size else order
+def weakest(margin_j: FloatArray, spread_j: float) -> IntArray:
+    """[n] indices of the MBS drones whose energy above the drop level (``margin_j``) is within
+    ``spread_j`` of the weakest one's, weakest first."""
+    order = np.argsort(margin_j, kind="stable")
+    return order[margin_j[order] <= margin_j[order[0]] + spread_j] if margin_j.size else order
 
 
 def _context(ctx: PolicyContext) -> tuple[State, IntArray, Scenario]:
@@ -75,53 +75,53 @@ def stage2_answer(inst: Stage2Instance, ctx: PolicyContext, arrays: Stage2Arrays
     ok, limit = arrays.limits  # [n_mbs, n_chg]
     landed = state.charger_landed[cols]  # [n_chg]
     answer = np.full(cols.size, -1, dtype=np.int64)
-    weak = weakest(inst.mbs_energy_j, inst.mbs_reserve_j, spread_j(sc))
-    # What a full window sends (the receive cap over u^m) and what a unit beside an MBS drone
-    # costs a charging drone (hover over u^c and u^m, and that send), [n_mbs, n_chg].
-    eta = inst.mbs_eta[:, None] * inst.charger_eta[None, :]
-    per_plate_w = inst.mbs_max_rx_power_w / np.maximum(inst.mbs_plates, 1)
+    margin = inst.mbs_energy_j - inst.mbs_reserve_j  # [n_mbs]
+    weak = weakest(margin, spread_j(sc))
+    # For the weakest, [n_weak, n_chg]: what a full window sends (the receive cap over u^m),
+    # what a unit beside an MBS drone costs a charging drone (hover over u^c and u^m, and that
+    # send), and the units at the cap it can stay after this one (the swaps it saves later).
+    lim_j, fly_s = limit[weak], inst.travel_time_s[weak]
+    hold_w = inst.charger_hold_power_w[None, :]
+    eta = inst.mbs_eta[weak, None] * inst.charger_eta[None, :]
+    per_plate_w = inst.mbs_max_rx_power_w[weak] / np.maximum(inst.mbs_plates[weak], 1)
     full_send_j = per_plate_w[:, None] * inst.phase_s / eta
-    unit_cost_j = inst.charger_hold_power_w[None, :] * (inst.phase_s + uc_s) + full_send_j
-    # units at the cap it can stay after this one: the swaps it saves later, [n_mbs, n_chg]
+    unit_cost_j = hold_w * (inst.phase_s + uc_s) + full_send_j
     spare_after_j = (
-        inst.charger_energy_j[None, :]
-        - inst.charger_reserve_j[None, :]
-        - inst.travel_energy_j
-        - inst.charger_hold_power_w[None, :] * (inst.phase_s - inst.travel_time_s + uc_s)
-        - limit
+        (inst.charger_energy_j - inst.charger_reserve_j)[None, :]
+        - inst.travel_energy_j[weak]
+        - hold_w * (inst.phase_s - fly_s + uc_s)
+        - lim_j
     )
-    stay_units = 1.0 + np.maximum(spare_after_j, 0.0) / unit_cost_j
-    # a drone beside another of the weakest stays for it
-    beside = inst.travel_time_s[weak] < 1e-9  # [n_weak, n_chg]
-    n_beside = beside.sum(axis=0)  # [n_chg]
-    # a drone on every plate of each of them, weakest first: a loop over the few served rows
-    # and their plates, not the fleet
-    for k, r in enumerate(weak):
-        for _ in range(int(inst.mbs_plates[r])):
-            cand = np.flatnonzero(ok[r] & (answer < 0))
-            if not cand.size:
-                break
-            # the least transfer lost to flight (the window's unused part) per unit of the
-            # stay: a drone beside r with a full window loses nothing; a full one from the
-            # tower loses its flight once over a long stay, a nearly empty one soon again
-            lost_j = np.maximum(full_send_j[r, cand] - limit[r, cand], 0.0)  # [n_cand]
-            taken = (n_beside - beside[k])[cand] > 0  # [n_cand]
-            stay = stay_units[r, cand]
-            best = np.lexsort((-stay, lost_j / stay, taken))[0]
-            answer[cand[best]] = r
+    stay = 1.0 + np.maximum(spare_after_j, 0.0) / unit_cost_j
+    # Each one's order of preference: a drone not beside another of them (that one stays for
+    # it), then the least transfer lost to flight (the window's unused part) per unit of the
+    # stay (a drone beside it with a full window loses nothing; a full one from the tower
+    # loses its flight once over a long stay, a nearly empty one soon again), then the
+    # longest stay.
+    lost_j = np.maximum(full_send_j - lim_j, 0.0)
+    beside = fly_s < 1e-9
+    taken = (beside.sum(axis=0)[None, :] - beside) > 0  # [n_weak, n_chg]
+    preferred = np.lexsort((-stay, lost_j / stay, taken), axis=-1)  # [n_weak, n_chg]
+    rank = np.empty(preferred.shape)  # [n_weak, n_chg] highest first, greedy_b_matching's score
+    np.put_along_axis(rank, preferred, -np.arange(cols.size, dtype=float)[None, :], axis=-1)
+    # a drone on every plate of each of them, weakest first
+    served, chargers = greedy_b_matching(
+        rank, ok[weak], np.arange(weak.size), inst.mbs_plates[weak], np.ones(cols.size, np.int64)
+    )
+    answer[chargers] = weak[served]
     # An airborne drone left idle hovers through the phase anyway (with charger_idle = "land"
     # stage 1 has landed it: none is left): serving costs the energy it sends and little more,
     # and that energy is what the MBS drones draw later (parking takes a plate, so not every
-    # idle drone parks at once). Each unserved MBS drone, weakest first, takes the nearest.
+    # idle drone parks at once). Each MBS drone with a plate free, weakest first, takes the
+    # nearest.
     idle = ~landed & (answer < 0)  # [n_chg]
     if idle.any():
-        margin = inst.mbs_energy_j - inst.mbs_reserve_j
         plates_left = inst.mbs_plates - np.bincount(answer[answer >= 0], minlength=margin.size)
         rows, chargers = greedy_b_matching(
             -inst.travel_time_s,
-            ok & (plates_left > 0)[:, None] & idle[None, :],
+            ok & idle[None, :],
             np.argsort(margin, kind="stable"),
-            np.maximum(plates_left, 0),
+            plates_left,
             idle.astype(np.int64),
         )
         answer[chargers] = rows
@@ -134,7 +134,7 @@ def stage1_answer(inst: Stage1Instance, ctx: PolicyContext, arrays: Stage1Arrays
     up = state.mbs_alive  # [n_mbs]
     # the MBS drones share one drop level: ranking raw energies is ranking margins
     energy = state.mbs_energy_j[up]
-    weak = state.mbs_pos_m[up][weakest(energy, np.zeros_like(energy), spread_j(sc))]  # [n_weak, 3]
+    weak = state.mbs_pos_m[up][weakest(energy, spread_j(sc))]  # [n_weak, 3]
     landed = state.charger_landed[cols]  # [n_chg]
     pos = state.charger_pos_m[cols]  # [n_chg, 3]
     near = np.linalg.norm(pos[:, None, :] - weak[None, :, :], axis=2) < 1e-6  # [n_chg, n_weak]
