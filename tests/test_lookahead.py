@@ -9,6 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+import policy_strategies
 from uavcharge import lookahead
 from uavcharge.bounds import coverage_bound, exhaustive_optimum
 from uavcharge.bounds.study import tiny_cases
@@ -21,30 +22,14 @@ from uavcharge.scenario import Scenario, ScenarioError
 BOTH = {"policy.stage1": "lookahead", "policy.stage2": "lookahead"}
 
 
-@st.composite
-def small_scenarios(draw: st.DrawFn) -> Scenario:
-    over = {
-        "fleet.n_mbs": draw(st.integers(1, 4)),
-        "fleet.n_chargers": draw(st.integers(1, 5)),
-        "fleet.n_towers": draw(st.integers(1, 2)),
-        "fleet.tower_plates": draw(st.integers(1, 3)),
-        "fleet.mbs_plates": draw(st.integers(1, 2)),
-        "drone.charger_idle": draw(st.sampled_from(["hover", "land"])),
-        "drone.drop_soc": draw(st.sampled_from([0.0, 0.1])),
-        "drone.battery_capacity_j": draw(st.floats(5e3, 4e4)),
-        "drone.max_charge_power_w": draw(st.sampled_from([160.0, 1000.0])),
-        "policy.keep_return_energy": draw(st.booleans()),
-        "policy.lookahead_units": draw(st.integers(1, 5)),
-        "timing.charge_phase_s": 20.0,
-        "timing.mbs_phase_s": draw(st.sampled_from([20.0, 40.0])),
-        "timing.horizon_s": 300.0,
-        "map.width_m": draw(st.floats(50.0, 500.0)),
-        "map.height_m": draw(st.floats(50.0, 300.0)),
-        "map.altitude_m": 20.0,
-        "initial.mbs_soc_low": 0.3,
-        "initial.charger_soc_low": draw(st.sampled_from([0.3, 0.9])),
+def small_scenarios() -> st.SearchStrategy[Scenario]:
+    extra = {
+        "drone.max_charge_power_w": st.sampled_from([160.0, 1000.0]),
+        "policy.lookahead_units": st.integers(1, 5),
     }
-    return Scenario.preset("paper").with_overrides({**over, **BOTH})
+    return policy_strategies.small_scenarios(
+        BOTH, extra, max_mbs=4, max_chargers=5, horizon_s=300.0
+    )
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])

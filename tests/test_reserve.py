@@ -10,6 +10,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+import policy_strategies
 from uavcharge.engine import Problem, Simulation
 from uavcharge.matching import verify_stage1, verify_stage2
 from uavcharge.policies import get_policy
@@ -19,29 +20,11 @@ from uavcharge.scenario import Scenario, ScenarioError
 BOTH = {"policy.stage1": "reserve", "policy.stage2": "reserve"}
 
 
-@st.composite
-def small_scenarios(draw: st.DrawFn) -> Scenario:
-    over = {
-        "fleet.n_mbs": draw(st.integers(1, 5)),
-        "fleet.n_chargers": draw(st.integers(1, 6)),
-        "fleet.n_towers": draw(st.integers(1, 2)),
-        "fleet.tower_plates": draw(st.integers(1, 3)),
-        "fleet.mbs_plates": draw(st.integers(1, 2)),
-        "drone.charger_idle": draw(st.sampled_from(["hover", "land"])),
-        "drone.drop_soc": draw(st.sampled_from([0.0, 0.1])),
-        "drone.battery_capacity_j": draw(st.floats(5e3, 4e4)),
-        "policy.keep_return_energy": draw(st.booleans()),
-        "policy.reserve_spread_s": draw(st.sampled_from([0.0, 12.5, 62.5, 1e7])),
-        "timing.charge_phase_s": 20.0,
-        "timing.mbs_phase_s": draw(st.sampled_from([20.0, 40.0])),
-        "timing.horizon_s": 400.0,
-        "map.width_m": draw(st.floats(50.0, 500.0)),
-        "map.height_m": draw(st.floats(50.0, 300.0)),
-        "map.altitude_m": 20.0,
-        "initial.mbs_soc_low": 0.3,
-        "initial.charger_soc_low": draw(st.sampled_from([0.3, 0.9])),
-    }
-    return Scenario.preset("paper").with_overrides({**over, **BOTH})
+def small_scenarios() -> st.SearchStrategy[Scenario]:
+    spread_s = st.sampled_from([0.0, 12.5, 62.5, 1e7])
+    return policy_strategies.small_scenarios(
+        BOTH, {"policy.reserve_spread_s": spread_s}, max_mbs=5, max_chargers=6, horizon_s=400.0
+    )
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
