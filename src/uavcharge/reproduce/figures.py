@@ -307,7 +307,7 @@ def bound_pct(t: Tables, out_dir: Path) -> list[Path]:
         2, 1, figsize=(COLUMN_IN, 4.4), sharex=True, gridspec_kw={"height_ratios": [3, 1.1]}
     )
     for policy, g in d.sort_values("n_mbs").groupby("policy", sort=False):
-        ours = policy in SECTION_POLICIES.values()
+        ours = policy in SECTION_POLICIES
         _line(ax, g["n_mbs"], g["pct"], policy, lw=1.8 if ours else 0.9, zorder=3 if ours else 2)
     ax.axhline(TARGET_PCT, color="k", lw=0.8, ls="--")
     ax.annotate(  # outside the axes: the best policy's line runs just above the target

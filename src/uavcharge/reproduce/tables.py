@@ -196,17 +196,17 @@ def coverage_vs(df: pd.DataFrame, ours: tuple[str, ...], ref: str = "paper") -> 
 
 
 # --------------------------------------------------------------------------- the bound
-# The bound section's own runs and their policy labels, by experiment: lookahead in stage 2
-# (stage 1 proposed), lookahead in stage 1 (stage 2 max-lifetime), reserve in both stages.
-SECTION_POLICIES = {"lookahead": "lookahead", "lookahead-s1": "lookahead-s1", "reserve": "reserve"}
+# The bound section's own runs, by experiment, each the policy label of its runs: lookahead in
+# stage 2 (stage 1 proposed), lookahead in stage 1 (stage 2 max-lifetime), reserve in both.
+SECTION_POLICIES = ("lookahead", "lookahead-s1", "reserve")
 BOUND_EXPERIMENTS = ("bound", *SECTION_POLICIES)
 TARGET_PCT = 95.0  # issue 13's goal: the best policy within 5 % of the bound at every |M|
 
 
 def _section_records(df: pd.DataFrame) -> pd.DataFrame:
     """The records of the bound section's own runs with their policy label."""
-    own = df[df["experiment"].isin(list(SECTION_POLICIES))]
-    return own.assign(policy=own["experiment"].map(SECTION_POLICIES))
+    own = df[df["experiment"].isin(SECTION_POLICIES)]
+    return own.assign(policy=own["experiment"])
 
 
 def section_runs(df: pd.DataFrame) -> pd.DataFrame:
@@ -232,7 +232,7 @@ def bound_table(df: pd.DataFrame) -> pd.DataFrame:
     runs = section_runs(df).join(
         bounds[["bound_units", "intake_bound_units", "bound_censored"]], on=["param", "seed"]
     )
-    lost = runs["bound_units"].isna() & runs["policy"].isin(list(SECTION_POLICIES.values()))
+    lost = runs["bound_units"].isna() & runs["policy"].isin(SECTION_POLICIES)
     if lost.any():
         where = runs[lost][["policy", "param", "seed"]].drop_duplicates().to_numpy().tolist()
         raise ValueError(f"no bound for the bound section's runs (policy, |M|, seed): {where}")
@@ -255,7 +255,7 @@ def section_vs(df: pd.DataFrame) -> pd.DataFrame:
     per |M|, and over the whole grid (``n_mbs`` 0, "all" in the report: every (|M|, seed)
     pair counted once)."""
     runs = section_runs(df)
-    ours = tuple(p for p in SECTION_POLICIES.values() if p in set(runs["policy"]))
+    ours = tuple(p for p in SECTION_POLICIES if p in set(runs["policy"]))
     if not ours:
         return pd.DataFrame()
     pooled = runs.assign(seed=runs["param"].astype(int) * 100_000 + runs["seed"], param=0)
